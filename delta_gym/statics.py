@@ -1,0 +1,168 @@
+"""Virtual-work static model and the paper's gravity compensator (eqs. 18-22).
+
+The lumped model of the paper has four bodies: three half disks (mass m_disk, centroid E_i at r
+from the pivot, perpendicular to AB), 2/3 of each parallelogram at its upper end B_i, and the
+platform with the lower thirds of the parallelograms at P. Its potential energy is
+
+    U(alpha) = g sum_i [ m_disk z(E_i) + 2/3 m_para z(B_i) ] + g (m_para + m_mov) z(P)
+
+and the motor torque of eq. (19), T = -Td - Tp - J^T Gm + J^T F, equals dU/dalpha + J^T F, where
+F is the force the handle applies to the operator's hand (N) and T is in N m at the disks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from delta_gym.errors import DeltaInputError, SingularPoseError, UnreachablePoseError, as_vec3, bad_entries
+from delta_gym.kinematics import (
+    _COS_PHI,
+    _COS_PHI_F,
+    _SIN_PHI_F,
+    disk_centroids,
+    disk_tips,
+    fk_components,
+    forward_kinematics,
+)
+from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+
+
+@dataclass(frozen=True)
+class LumpedMasses:
+    """The three lumped parameters a gravity compensator needs (what calibration identifies).
+
+    ``disk_moment_kgm``: m_disk * r (kg m); ``upper_mass_kg``: mass at each B_i (paper: 2/3 m_para);
+    ``lower_mass_kg``: mass at P (paper: m_para + m_mov, i.e. three lower thirds plus the platform).
+    """
+
+    disk_moment_kgm: float
+    upper_mass_kg: float
+    lower_mass_kg: float
+
+    @classmethod
+    def from_params(cls, params: DeltaParams = DEFAULT_PARAMS) -> LumpedMasses:
+        """The paper's lumping (Codourey's 2/3-1/3 split) of a device's masses."""
+        m_para = params.parallelogram_mass_kg
+        return cls(params.disk_mass_kg * params.r_m, 2.0 / 3.0 * m_para, m_para + params.platform_mass_kg)
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.disk_moment_kgm, self.upper_mass_kg, self.lower_mass_kg])
+
+
+class GravityCompensator:
+    """The paper's analytic compensator, eq. (19), for any lumped masses (default: the paper's)."""
+
+    def __init__(self, params: DeltaParams = DEFAULT_PARAMS, masses: LumpedMasses | None = None) -> None:
+        self.params = params
+        self.masses = masses if masses is not None else LumpedMasses.from_params(params)
+        self._g = params.gravity_mps2
+        self._R = params.disk_radius_m
+        self._ab = params.base_radius_m - params.platform_radius_m
+
+    def regressor(self, alpha: ArrayLike) -> np.ndarray:
+        """Y(alpha) of shape (..., 3 joints, 3 params) with torque(alpha) = Y @ masses.as_array().
+
+        The model is linear in its lumped masses; least-squares calibration uses this.
+        """
+        alpha = as_vec3(alpha, "alpha")
+        g = self._g
+        y = np.empty(alpha.shape + (3,))
+        y[..., 0] = g * _COS_PHI * np.cos(alpha)
+        y[..., 1] = -g * _COS_PHI * self._R * np.sin(alpha)
+        y[..., 2] = g * self._jt(alpha, np.array([0.0, 0.0, 1.0]))
+        return y
+
+    def _jt_components(self, ca, sa, f, xp):
+        """J^T f on components (arrays or floats, see ``fk_components``), as three values.
+
+        J^T = diag(v_i . w_i) V^-T, and V^-T f = (c_i . f / det V) with c_1 = v_2 x v_3 and so on
+        (Cramer), which avoids a batched solve.
+        """
+        p = self.params
+        (x, y, z), disc, det2 = fk_components(ca, sa, p, xp)
+        R, ab = self._R, self._ab
+        v = []
+        w = []
+        for i in range(3):
+            rho = ab + R * ca[i]
+            v.append((x - R * sa[i], y + _SIN_PHI_F[i] * rho, z - _COS_PHI_F[i] * rho))
+            w.append((R * ca[i], _SIN_PHI_F[i] * R * sa[i], -_COS_PHI_F[i] * R * sa[i]))
+        out = []
+        cross = []
+        for i in range(3):
+            (ax, ay, az), (bx, by, bz) = v[(i + 1) % 3], v[(i + 2) % 3]
+            cross.append((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
+        det = v[0][0] * cross[0][0] + v[0][1] * cross[0][1] + v[0][2] * cross[0][2]
+        for i in range(3):
+            vw = v[i][0] * w[i][0] + v[i][1] * w[i][1] + v[i][2] * w[i][2]
+            out.append(vw * (cross[i][0] * f[0] + cross[i][1] * f[1] + cross[i][2] * f[2]) / det)
+        return out, disc, det2, det
+
+    def _check(self, disc, det2, det) -> None:
+        bad = (np.asarray(disc) < 0) | (np.abs(det2) <= 1e-12)
+        if np.any(bad):
+            raise UnreachablePoseError(f"GravityCompensator: alpha out of reach for {bad_entries(bad)}")
+        sing = np.abs(det) < 1e-12 * self.params.bar_length_m**3
+        if np.any(sing):
+            raise SingularPoseError(f"GravityCompensator: V is singular for {bad_entries(sing)}")
+
+    def _jt(self, alpha: np.ndarray, force: np.ndarray) -> np.ndarray:
+        at = np.moveaxis(alpha, -1, 0)
+        f = np.moveaxis(np.broadcast_to(force, alpha.shape), -1, 0)
+        out, disc, det2, det = self._jt_components(np.cos(at), np.sin(at), f, np)
+        self._check(disc, det2, det)
+        return np.stack(out, axis=-1)
+
+    def _torque_single(self, alpha: np.ndarray, force: ArrayLike | None) -> np.ndarray:
+        """The same formula on Python floats: a single pose in a few microseconds."""
+        a = [float(v) for v in alpha]
+        if not all(math.isfinite(v) for v in a):
+            raise DeltaInputError(f"alpha has NaN or infinite values: {alpha}")
+        f = [0.0, 0.0, self._g * self.masses.lower_mass_kg]
+        if force is not None:
+            fa = [float(v) for v in np.asarray(force, dtype=float).reshape(-1)]
+            if len(fa) != 3 or not all(math.isfinite(v) for v in fa):
+                raise DeltaInputError(f"force must be 3 finite values, got {force}")
+            f = [f[0] + fa[0], f[1] + fa[1], f[2] + fa[2]]
+        ca = [math.cos(v) for v in a]
+        sa = [math.sin(v) for v in a]
+        out, disc, det2, det = self._jt_components(ca, sa, f, math)
+        self._check(disc, det2, det)
+        m, g, R = self.masses, self._g, self._R
+        return np.array(
+            [g * _COS_PHI_F[i] * (m.disk_moment_kgm * ca[i] - m.upper_mass_kg * R * sa[i]) + out[i] for i in range(3)]
+        )
+
+    def torque(self, alpha: ArrayLike, force: ArrayLike | None = None) -> np.ndarray:
+        """Motor torques T (N m, shape (..., 3)) of eq. (19): hold the device against gravity and
+        make the handle push on the hand with ``force`` (N, base frame, default zero)."""
+        if (
+            isinstance(alpha, np.ndarray | list | tuple)
+            and np.shape(alpha) == (3,)
+            and (force is None or np.shape(force) == (3,))
+        ):
+            return self._torque_single(np.asarray(alpha, dtype=float), force)
+        alpha = as_vec3(alpha, "alpha")
+        m = self.masses
+        g = self._g
+        f_total = np.array([0.0, 0.0, g * m.lower_mass_kg])
+        if force is not None:
+            f_total = f_total + as_vec3(force, "force")
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        t_disk_bars = g * _COS_PHI * (m.disk_moment_kgm * ca - m.upper_mass_kg * self._R * sa)
+        return t_disk_bars + self._jt(alpha, f_total)
+
+    def potential_energy(self, alpha: ArrayLike) -> np.ndarray:
+        """U(alpha) of the lumped model (J), shape (...); z measured from the base origin."""
+        alpha = as_vec3(alpha, "alpha")
+        m = self.masses
+        r = self.params.r_m
+        z_e = disk_centroids(alpha, self.params)[..., 2]
+        z_b = disk_tips(alpha, self.params)[..., 2]
+        z_p = forward_kinematics(alpha, self.params)[..., 2]
+        disk_mass = m.disk_moment_kgm / r if r > 0 else 0.0
+        return self._g * ((disk_mass * z_e + m.upper_mass_kg * z_b).sum(axis=-1) + m.lower_mass_kg * z_p)
