@@ -1,0 +1,502 @@
+"""Numerical workspace of the delta (paper Section 4), its volume, inscribed shapes and conditioning.
+
+Two discretisations, each used for what it does best:
+
+- a **joint sweep**: alpha on a regular grid over the joint limits, pushed through the FK. It gives the
+  point cloud of the paper's Fig. 4 (reachable handle positions), but its points are not uniform in
+  space, so it is not used for volumes;
+- a **Cartesian grid** of handle positions over the sweep's bounding box, pushed through the IK. A cell
+  counts as usable when its IK is reachable, on the working branch, within the joint limits and not
+  near a singularity. Counting cells gives the volume directly, and the same test decides whether a
+  cube or sphere centred on the home pose lies inside the workspace.
+
+A pose is *usable* when (i) the limbs close (FK/IK reachable), (ii) it is on the working branch: all
+v_i . w_i > 0 and det(V) of the same sign as at the home pose alpha = 0, (iii) alpha lies within
+``[alpha_min_rad, alpha_max_rad]`` and (iv) it is not near a singularity (``near_singularity``: the
+paper's conditions (15)-(17) within 5 deg, or cond(J) >= 1e3). Stamper's well-conditioned workspace is
+reported as the volume fraction with cond(J) below a few thresholds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from delta_gym.kinematics import (
+    SINGULAR_CONDITION,
+    forward_kinematics,
+    forward_kinematics_masked,
+    inverse_kinematics_masked,
+    singularity_measures,
+)
+from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+
+#: Joint-grid points per joint of the default sweep (64^3 = 262k poses).
+DEFAULT_JOINT_RESOLUTION = 64
+#: Cartesian cells per axis of the default volume grid (72^3 = 373k cells).
+DEFAULT_GRID_RESOLUTION = 72
+#: cond(J) thresholds for the well-conditioned volume fractions.
+DEFAULT_CONDITION_THRESHOLDS = (2.0, 3.0)
+#: Poses per vectorised chunk: keeps peak memory to a few hundred MB.
+CHUNK_SIZE = 100_000
+#: Tolerance of the paper's angle conditions (15)-(17), as in ``near_singularity``.
+ANGLE_TOL_RAD = math.radians(5.0)
+#: FK(IK(P)) must land back on P within this distance (m) for P to count as reached.
+ROUNDTRIP_TOL_M = 1e-9
+#: Slack on the joint limits for IK round-off (the joint sweep samples the limits themselves).
+LIMIT_TOL_RAD = 1e-9
+
+
+@dataclass(frozen=True)
+class WorkspaceResult:
+    """Everything the workspace analysis measures; lengths in m, volumes in cm^3.
+
+    ``points_m``/``alpha_rad``/``condition``: usable poses of the joint sweep (N, 3), (N, 3), (N,).
+    ``grid_axes_m``: the x, y, z coordinates of the Cartesian grid; ``grid_usable`` (nx, ny, nz) bool and
+    ``grid_condition`` (NaN where unusable) hold the IK test of each cell centre.
+    ``well_conditioned_fraction``: threshold -> fraction of the usable volume with cond(J) below it.
+    ``cube_edge_m``/``sphere_radius_m``: largest cube / ball centred on the home pose inside the usable
+    workspace; ``axis_cube_*``/``axis_sphere_*``: the same with the centre free to move along the X axis.
+    """
+
+    params: DeltaParams
+    joint_resolution: int
+    grid_resolution: int
+    points_m: np.ndarray
+    alpha_rad: np.ndarray
+    condition: np.ndarray
+    home_m: np.ndarray
+    home_condition: float
+    bbox_min_m: np.ndarray
+    bbox_max_m: np.ndarray
+    cell_size_m: float
+    volume_cm3: float
+    cube_edge_m: float
+    sphere_radius_m: float
+    condition_min: float
+    condition_median: float
+    condition_max: float
+    well_conditioned_fraction: dict[float, float]
+    axis_cube_center_m: np.ndarray
+    axis_cube_edge_m: float
+    axis_sphere_center_m: np.ndarray
+    axis_sphere_radius_m: float
+    grid_axes_m: tuple[np.ndarray, np.ndarray, np.ndarray] = field(repr=False)
+    grid_usable: np.ndarray = field(repr=False)
+    grid_condition: np.ndarray = field(repr=False)
+    sweep_fraction_usable: float = 1.0
+
+    def summary(self) -> dict[str, float]:
+        """The headline numbers in report units (mm, cm^3), for tables and JSON."""
+        out = {
+            "volume_cm3": self.volume_cm3,
+            "cube_edge_mm": 1e3 * self.cube_edge_m,
+            "sphere_radius_mm": 1e3 * self.sphere_radius_m,
+            "axis_cube_edge_mm": 1e3 * self.axis_cube_edge_m,
+            "axis_cube_center_x_mm": 1e3 * float(self.axis_cube_center_m[0]),
+            "axis_sphere_radius_mm": 1e3 * self.axis_sphere_radius_m,
+            "axis_sphere_center_x_mm": 1e3 * float(self.axis_sphere_center_m[0]),
+            "home_x_mm": 1e3 * float(self.home_m[0]),
+            "home_condition": self.home_condition,
+            "condition_min": self.condition_min,
+            "condition_median": self.condition_median,
+            "condition_max": self.condition_max,
+            "cell_size_mm": 1e3 * self.cell_size_m,
+            "sweep_poses_usable_fraction": self.sweep_fraction_usable,
+            "sweep_points": float(len(self.points_m)),
+        }
+        for axis, lo, hi in zip("xyz", self.bbox_min_m, self.bbox_max_m, strict=True):
+            out[f"bbox_{axis}_min_mm"] = 1e3 * float(lo)
+            out[f"bbox_{axis}_max_mm"] = 1e3 * float(hi)
+        for thr, frac in self.well_conditioned_fraction.items():
+            out[f"fraction_cond_below_{thr:g}"] = frac
+        return out
+
+
+def _chunks(n: int, size: int) -> Iterator[slice]:
+    for start in range(0, n, size):
+        yield slice(start, min(start + size, n))
+
+
+def home_position(params: DeltaParams = DEFAULT_PARAMS) -> np.ndarray:
+    """Handle position (m) at the home pose alpha = 0: on the X axis."""
+    return forward_kinematics(np.zeros(3), params)
+
+
+def _usable_from_alpha(
+    alpha: np.ndarray, params: DeltaParams, paper_conditions: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """(usable, cond(J)) for joint vectors (n, 3) already known to be reachable and within limits.
+
+    Computes ``singularity_measures`` once and applies the same test as ``near_singularity`` to it
+    (calling both would compute the measures twice). ``paper_conditions=False`` drops the paper's
+    angle conditions (15)-(17) and keeps only the working-branch and cond(J) tests.
+    """
+    m = singularity_measures(alpha, params)
+    home_sign = np.sign(singularity_measures(np.zeros(3), params)["det_v"])
+    cond = m["condition"]
+    ok = (m["vw"] > 0).all(axis=-1) & (np.sign(m["det_v"]) == home_sign) & (cond < SINGULAR_CONDITION)
+    if paper_conditions:
+        angles = np.concatenate([m["alpha_minus_beta"], m["beta"], m["gamma"]], axis=-1)
+        wrapped = np.mod(angles, np.pi)
+        ok &= ~(np.minimum(wrapped, np.pi - wrapped) < ANGLE_TOL_RAD).any(axis=-1)
+    return ok, np.where(ok, cond, np.nan)
+
+
+def usable_alpha(
+    alpha: np.ndarray, params: DeltaParams = DEFAULT_PARAMS, paper_conditions: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Test joint vectors (..., 3): returns (usable, handle position m or NaN, cond(J) or NaN)."""
+    alpha = np.asarray(alpha, dtype=float)
+    shape = alpha.shape[:-1]
+    flat = alpha.reshape(-1, 3)
+    pos, ok = forward_kinematics_masked(flat, params)
+    ok &= ((flat >= params.alpha_min_rad) & (flat <= params.alpha_max_rad)).all(axis=-1)
+    cond = np.full(len(flat), np.nan)
+    if ok.any():
+        sub_ok, sub_cond = _usable_from_alpha(flat[ok], params, paper_conditions)
+        idx = np.flatnonzero(ok)
+        ok[idx[~sub_ok]] = False
+        cond[idx] = sub_cond
+    pos = np.where(ok[:, None], pos, np.nan)
+    return ok.reshape(shape), pos.reshape(shape + (3,)), cond.reshape(shape)
+
+
+def usable_positions(
+    position: np.ndarray, params: DeltaParams = DEFAULT_PARAMS, paper_conditions: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Test handle positions (..., 3) m: returns (usable, alpha rad or NaN, cond(J) or NaN).
+
+    A position is usable when its working-branch IK exists, lies within the joint limits, maps back
+    onto the same position through the FK (so it is the FK's x > 0 root) and passes the branch and
+    singularity tests of ``usable_alpha``.
+    """
+    position = np.asarray(position, dtype=float)
+    shape = position.shape[:-1]
+    flat = position.reshape(-1, 3)
+    alpha, ok = inverse_kinematics_masked(flat, params)
+    lo, hi = params.alpha_min_rad - LIMIT_TOL_RAD, params.alpha_max_rad + LIMIT_TOL_RAD
+    ok &= ((alpha >= lo) & (alpha <= hi)).all(axis=-1)
+    cond = np.full(len(flat), np.nan)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        back, reached = forward_kinematics_masked(alpha[idx], params)
+        reached &= np.linalg.norm(back - flat[idx], axis=-1) < ROUNDTRIP_TOL_M
+        sub_ok = np.zeros(len(idx), dtype=bool)
+        sub_cond = np.full(len(idx), np.nan)
+        if reached.any():
+            sub_ok[reached], sub_cond[reached] = _usable_from_alpha(alpha[idx[reached]], params, paper_conditions)
+        ok[idx[~sub_ok]] = False
+        cond[idx] = sub_cond
+    alpha = np.where(ok[:, None], alpha, np.nan)
+    return ok.reshape(shape), alpha.reshape(shape + (3,)), cond.reshape(shape)
+
+
+def _chunked(
+    func: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    inputs: np.ndarray,
+    advance: Callable[[int], None],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Apply ``func`` to (n, 3) inputs in chunks, calling ``advance(rows)`` after each."""
+    n = len(inputs)
+    ok = np.empty(n, dtype=bool)
+    vec = np.empty((n, 3))
+    cond = np.empty(n)
+    for sl in _chunks(n, CHUNK_SIZE):
+        ok[sl], vec[sl], cond[sl] = func(inputs[sl])
+        advance(sl.stop - sl.start)
+    return ok, vec, cond
+
+
+def _cube_points(center: np.ndarray, half: float, n_face: int = 41, n_inner: int = 13) -> np.ndarray:
+    """Test points of the cube |p - center|_inf <= half: a dense lattice on each face plus an inner lattice."""
+    u = np.linspace(-half, half, n_face)
+    a, b = (g.ravel() for g in np.meshgrid(u, u, indexing="ij"))
+    faces = []
+    for axis in range(3):
+        for side in (-half, half):
+            pts = np.empty((a.size, 3))
+            others = [k for k in range(3) if k != axis]
+            pts[:, axis], pts[:, others[0]], pts[:, others[1]] = side, a, b
+            faces.append(pts)
+    v = np.linspace(-half, half, n_inner)
+    inner = np.stack(np.meshgrid(v, v, v, indexing="ij"), axis=-1).reshape(-1, 3)
+    return center + np.concatenate(faces + [inner])
+
+
+def _sphere_points(center: np.ndarray, radius: float, n_surface: int = 3000, n_shells: int = 4) -> np.ndarray:
+    """Test points of the ball |p - center| <= radius: Fibonacci points on the sphere and on inner shells."""
+    k = np.arange(n_surface) + 0.5
+    polar = np.arccos(1.0 - 2.0 * k / n_surface)
+    azim = np.pi * (1.0 + 5.0**0.5) * k
+    unit = np.stack([np.cos(polar), np.sin(polar) * np.cos(azim), np.sin(polar) * np.sin(azim)], axis=-1)
+    shells = np.linspace(radius / n_shells, radius, n_shells)
+    return center + (shells[:, None, None] * unit[None]).reshape(-1, 3)
+
+
+def _largest_inside(
+    sampler: Callable[[float], np.ndarray],
+    upper_m: float,
+    guess_m: float,
+    params: DeltaParams,
+    paper_conditions: bool,
+    tol_m: float,
+) -> float:
+    """Largest size s in [0, upper_m) whose test points ``sampler(s)`` are all usable (bisection).
+
+    ``upper_m`` is known to be too large (the shape of that size reaches an unusable grid cell);
+    ``guess_m`` (a size the grid suggests is inside) narrows the bracket when it passes the test.
+    """
+
+    def inside(size: float) -> bool:
+        return bool(usable_positions(sampler(size), params, paper_conditions)[0].all())
+
+    lo, hi = 0.0, upper_m
+    if 0.0 < guess_m < upper_m and inside(guess_m):
+        lo = guess_m
+    while hi - lo > tol_m:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if inside(mid) else (lo, mid)
+    return lo
+
+
+def _best_center_on_x_axis(bad: np.ndarray, xs: np.ndarray, norm: float) -> tuple[float, float]:
+    """Centre (x, 0, 0) among ``xs`` farthest (``norm`` = inf or 2) from every unusable cell ``bad``.
+
+    Returns (x, distance). The loop runs over the few candidate centres, each step vectorised over cells.
+    """
+    radial = np.abs(bad[:, 1:]).max(axis=-1) if norm == np.inf else np.hypot(bad[:, 1], bad[:, 2])
+    dists = np.array(
+        [
+            (np.maximum(np.abs(bad[:, 0] - x), radial) if norm == np.inf else np.hypot(bad[:, 0] - x, radial)).min()
+            for x in xs
+        ]
+    )
+    k = int(np.argmax(dists))
+    return float(xs[k]), float(dists[k])
+
+
+def compute_workspace(
+    params: DeltaParams = DEFAULT_PARAMS,
+    joint_resolution: int = DEFAULT_JOINT_RESOLUTION,
+    grid_resolution: int = DEFAULT_GRID_RESOLUTION,
+    condition_thresholds: Sequence[float] = DEFAULT_CONDITION_THRESHOLDS,
+    paper_conditions: bool = True,
+    progress: bool = True,
+) -> WorkspaceResult:
+    """Sweep the joints, grid the Cartesian space and measure the usable workspace.
+
+    ``joint_resolution`` points per joint over the joint limits give the point cloud; the volume comes
+    from ``grid_resolution`` cells per axis over the point cloud's bounding box (padded by two cells):
+    volume = (usable cells) * h^3. The inscribed cube and sphere centred on the home pose start from
+    the nearest unusable cell of the grid and are refined by bisection to 0.1 mm on dense test points
+    of their surface and interior. ``progress`` shows a rich progress bar.
+    """
+    if joint_resolution < 4 or grid_resolution < 4:
+        raise ValueError("joint_resolution and grid_resolution must be >= 4")
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    g = np.linspace(params.alpha_min_rad, params.alpha_max_rad, joint_resolution)
+    alpha_grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    n_sweep = len(alpha_grid)
+    home = home_position(params)
+
+    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,}"))
+    with Progress(*columns, TimeElapsedColumn(), disable=not progress, transient=False) as bar:
+        t_sweep = bar.add_task("joint sweep (FK)", total=n_sweep)
+        ok, pos, cond = _chunked(
+            lambda a: usable_alpha(a, params, paper_conditions), alpha_grid, lambda k: bar.advance(t_sweep, k)
+        )
+        points, alphas, conds = pos[ok], alpha_grid[ok], cond[ok]
+        if len(points) == 0:
+            raise ValueError("no usable pose in the joint sweep")
+
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        cell = float((hi - lo).max()) / (grid_resolution - 4)
+        # Cell centres on a lattice through the home pose (so the slices of the condition map pass
+        # through it), covering the cloud with two spare cells on each side.
+        axes = tuple(
+            h + cell * np.arange(np.floor((a - h) / cell) - 2, np.ceil((b - h) / cell) + 3)
+            for a, b, h in zip(lo, hi, home, strict=True)
+        )
+        cart = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        t_grid = bar.add_task("Cartesian grid (IK)", total=len(cart))
+        g_ok, _, g_cond = _chunked(
+            lambda p: usable_positions(p, params, paper_conditions), cart, lambda k: bar.advance(t_grid, k)
+        )
+
+    volume_cm3 = float(g_ok.sum()) * cell**3 * 1e6
+    bad = cart[~g_ok] - home
+    upper_cube = float(np.abs(bad).max(axis=-1).min()) if len(bad) else float((hi - lo).max())
+    upper_sphere = float(np.linalg.norm(bad, axis=-1).min()) if len(bad) else float((hi - lo).max())
+    tol, margin = 1e-4, 2.0 * cell
+
+    def fit(sampler: Callable[[float], np.ndarray], upper: float) -> float:
+        return _largest_inside(sampler, upper, upper - margin, params, paper_conditions, tol)
+
+    half_edge = fit(lambda s: _cube_points(home, s), upper_cube)
+    radius = fit(lambda s: _sphere_points(home, s), upper_sphere)
+    xs = axes[0][(axes[0] >= lo[0]) & (axes[0] <= hi[0])]
+    cx, up = _best_center_on_x_axis(bad + home, xs, np.inf)
+    axis_cube_c = np.array([cx, 0.0, 0.0])
+    axis_half = fit(lambda s: _cube_points(axis_cube_c, s), up)
+    sx, up = _best_center_on_x_axis(bad + home, xs, 2.0)
+    axis_sphere_c = np.array([sx, 0.0, 0.0])
+    axis_rad = fit(lambda s: _sphere_points(axis_sphere_c, s), up)
+
+    usable_cond = g_cond[g_ok]
+    fractions = {float(t): float(np.mean(usable_cond < t)) for t in condition_thresholds}
+    shape = tuple(len(a) for a in axes)
+    return WorkspaceResult(
+        params=params,
+        joint_resolution=joint_resolution,
+        grid_resolution=grid_resolution,
+        points_m=points,
+        alpha_rad=alphas,
+        condition=conds,
+        home_m=home,
+        home_condition=float(singularity_measures(np.zeros(3), params)["condition"]),
+        bbox_min_m=lo,
+        bbox_max_m=hi,
+        cell_size_m=cell,
+        volume_cm3=volume_cm3,
+        cube_edge_m=2.0 * half_edge,
+        sphere_radius_m=radius,
+        axis_cube_center_m=axis_cube_c,
+        axis_cube_edge_m=2.0 * axis_half,
+        axis_sphere_center_m=axis_sphere_c,
+        axis_sphere_radius_m=axis_rad,
+        condition_min=float(usable_cond.min()),
+        condition_median=float(np.median(usable_cond)),
+        condition_max=float(usable_cond.max()),
+        well_conditioned_fraction=fractions,
+        grid_axes_m=axes,
+        grid_usable=g_ok.reshape(shape),
+        grid_condition=np.where(g_ok, g_cond, np.nan).reshape(shape),
+        sweep_fraction_usable=float(ok.mean()),
+    )
+
+
+def _subsample(points: np.ndarray, max_points: int, seed: int = 0) -> np.ndarray:
+    if len(points) <= max_points:
+        return points
+    idx = np.random.default_rng(seed).choice(len(points), size=max_points, replace=False)
+    return points[idx]
+
+
+def _save_png(fig, path: str | Path, **kwargs) -> Path:
+    """Save a figure as a palette PNG (256 colours): a third of the size, no visible loss."""
+    import io
+
+    from PIL import Image
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", **kwargs)
+    buf.seek(0)
+    with Image.open(buf) as img:
+        img.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+    return path
+
+
+def plot_workspace(result: WorkspaceResult, path: str | Path, max_points: int = 12_000) -> Path:
+    """The paper's Fig. 4: 3D view, front (Y-Z), top (X-Y) and side (X-Z) views of the point cloud, mm.
+
+    The points are coloured by x (distance from the base) so that the 3D shape reads on paper.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = 1e3 * _subsample(result.points_m, max_points)
+    home = 1e3 * result.home_m
+    kw = {"s": 1.0, "c": pts[:, 0], "cmap": "viridis", "linewidths": 0, "rasterized": True}
+    fig = plt.figure(figsize=(10, 8.5), dpi=80)
+    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+    ax3.scatter(pts[:, 0], pts[:, 1], pts[:, 2], **kw)
+    ax3.set(xlabel="X (mm)", ylabel="Y (mm)", zlabel="Z (mm)", title="(a) 3D workspace")
+    views = [
+        (2, (1, 2), "(b) front view (Y-Z)"),
+        (3, (0, 1), "(c) top view (X-Y)"),
+        (4, (0, 2), "(d) side view (X-Z)"),
+    ]
+    for slot, (i, j), title in views:
+        ax = fig.add_subplot(2, 2, slot)
+        ax.scatter(pts[:, i], pts[:, j], **kw)
+        ax.plot(home[i], home[j], "r+", ms=10, mew=2, label="home (alpha = 0)")
+        ax.set(xlabel=f"{'XYZ'[i]} (mm)", ylabel=f"{'XYZ'[j]} (mm)", title=title, aspect="equal")
+        ax.grid(alpha=0.3)
+    fig.axes[1].legend(loc="upper right", fontsize=8)
+    fig.suptitle(
+        f"Usable workspace (joint sweep {result.joint_resolution}^3 over "
+        f"[{math.degrees(result.params.alpha_min_rad):.0f}, {math.degrees(result.params.alpha_max_rad):.0f}] deg): "
+        f"{result.volume_cm3:.0f} cm^3"
+    )
+    fig.tight_layout()
+    _save_png(fig, path)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_condition_map(result: WorkspaceResult, path: str | Path) -> Path:
+    """cond(J) on three Cartesian slices through the home pose (x = x_home, z = 0, y = 0), mm.
+
+    White is outside the usable workspace; the contours mark the well-conditioned thresholds, and the
+    dashed outline is the inscribed cube (a square in each slice) and sphere (a circle).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Rectangle
+
+    ax_m = result.grid_axes_m
+    idx = [int(np.argmin(np.abs(a - h))) for a, h in zip(ax_m, result.home_m, strict=True)]
+    cond = result.grid_condition
+    slices = [
+        (cond[idx[0], :, :], (1, 2), f"front slice x = {1e3 * ax_m[0][idx[0]]:.0f} mm (Y-Z)"),
+        (cond[:, :, idx[2]], (0, 1), f"top slice z = {1e3 * ax_m[2][idx[2]]:.0f} mm (X-Y)"),
+        (cond[:, idx[1], :], (0, 2), f"side slice y = {1e3 * ax_m[1][idx[1]]:.0f} mm (X-Z)"),
+    ]
+    vmax = float(np.nanmax(cond))
+    thresholds = sorted(result.well_conditioned_fraction)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), dpi=90)
+    image = None
+    for ax, (data, (i, j), title) in zip(axes, slices, strict=True):
+        xi, xj = 1e3 * ax_m[i], 1e3 * ax_m[j]
+        image = ax.pcolormesh(xi, xj, data.T, cmap="viridis_r", vmin=1.0, vmax=vmax, shading="nearest")
+        if np.isfinite(data).any():
+            cs = ax.contour(xi, xj, data.T, levels=thresholds, colors="w", linewidths=1.0)
+            ax.clabel(cs, fmt="%g", fontsize=8)
+        hi, hj = 1e3 * result.home_m[i], 1e3 * result.home_m[j]
+        half = 0.5e3 * result.cube_edge_m
+        rad = 1e3 * result.sphere_radius_m
+        ax.add_patch(Rectangle((hi - half, hj - half), 2 * half, 2 * half, fill=False, ec="r", ls="--"))
+        ax.add_patch(Circle((hi, hj), rad, fill=False, ec="orange", ls="--"))
+        ax.plot(hi, hj, "r+", ms=10, mew=2)
+        ax.set(xlabel=f"{'XYZ'[i]} (mm)", ylabel=f"{'XYZ'[j]} (mm)", title=title, aspect="equal")
+    fig.colorbar(image, ax=axes, shrink=0.85, label="cond(J)")
+    fracs = ", ".join(f"cond < {t:g}: {100 * f:.0f}%" for t, f in result.well_conditioned_fraction.items())
+    fig.suptitle(
+        f"Jacobian condition number on slices through the home pose (home: cond = {result.home_condition:.2f})\n"
+        f"usable volume fractions {fracs}; dashed: inscribed cube {1e3 * result.cube_edge_m:.0f} mm (red), "
+        f"sphere r = {1e3 * result.sphere_radius_m:.0f} mm (orange)"
+    )
+    _save_png(fig, path, bbox_inches="tight")
+    plt.close(fig)
+    return Path(path)
+
+
+def save_workspace_figures(result: WorkspaceResult, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``workspace.png`` (Fig. 4) and ``workspace_condition.png`` into ``out_dir``."""
+    out = Path(out_dir)
+    return {
+        "workspace": plot_workspace(result, out / "workspace.png"),
+        "condition": plot_condition_map(result, out / "workspace_condition.png"),
+    }
