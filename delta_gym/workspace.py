@@ -466,7 +466,7 @@ def plot_condition_map(result: WorkspaceResult, path: str | Path) -> Path:
     ]
     vmax = float(np.nanmax(cond))
     thresholds = sorted(result.well_conditioned_fraction)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5.2), dpi=90)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.6), dpi=90, layout="constrained")
     image = None
     for ax, (data, (i, j), title) in zip(axes, slices, strict=True):
         xi, xj = 1e3 * ax_m[i], 1e3 * ax_m[j]
@@ -481,6 +481,7 @@ def plot_condition_map(result: WorkspaceResult, path: str | Path) -> Path:
         ax.add_patch(Circle((hi, hj), rad, fill=False, ec="orange", ls="--"))
         ax.plot(hi, hj, "r+", ms=10, mew=2)
         ax.set(xlabel=f"{'XYZ'[i]} (mm)", ylabel=f"{'XYZ'[j]} (mm)", title=title, aspect="equal")
+        ax.set(xlim=(xi[0], xi[-1]), ylim=(xj[0], xj[-1]))
     fig.colorbar(image, ax=axes, shrink=0.85, label="cond(J)")
     fracs = ", ".join(f"cond < {t:g}: {100 * f:.0f}%" for t, f in result.well_conditioned_fraction.items())
     fig.suptitle(
@@ -488,7 +489,7 @@ def plot_condition_map(result: WorkspaceResult, path: str | Path) -> Path:
         f"usable volume fractions {fracs}; dashed: inscribed cube {1e3 * result.cube_edge_m:.0f} mm (red), "
         f"sphere r = {1e3 * result.sphere_radius_m:.0f} mm (orange)"
     )
-    _save_png(fig, path, bbox_inches="tight")
+    _save_png(fig, path)
     plt.close(fig)
     return Path(path)
 
