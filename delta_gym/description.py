@@ -1,0 +1,407 @@
+"""The device description: links, joints and loop closures of the delta, and its URDF.
+
+The mechanism is a tree (what URDF can say) plus loop closures (what it cannot). Per limb i:
+
+    base -(disk_i: y)-> disk_i -(b_i: y)-> upper_i -(ua_i: x)-> longa_i -(la_i: x)-> lower_i
+                                           upper_i -(ub_i: x)-> longb_i
+    lower_1 -(c_1: y)-> platform
+
+``upper_i``/``lower_i`` are the parallelogram's short links (along the disk axis y_i), ``longa_i``
+and ``longb_i`` its bars. 16 links. Loop closures (the data file next to the URDF):
+
+- each parallelogram by two joint-space gear constraints, ua_i + la_i = 0 (short links stay
+  parallel) and ua_i - ub_i = 0 (bars stay parallel). This is the same closed-chain kinematics, and
+  so the same statics and dynamics, as a point constraint at the free end of ``longb_i``, without
+  that constraint's two redundant rows (measured: better solver convergence, fewer iterations);
+- the hinges at C_2 and C_3 between ``lower_i`` and the platform, each as two point-to-point
+  constraints on the hinge axis.
+
+Joint angles of the closed chain follow from the paper's angles (see ``joint_positions``): the
+disk turns by alpha_i, the joint at B by beta_i - alpha_i, the four corners by
++-(gamma_i - pi/2), and the platform joint at C_1 by -beta_1, which keeps the platform level.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from delta_gym.errors import as_vec3
+from delta_gym.kinematics import forward_kinematics, passive_angles
+from delta_gym.params import DEFAULT_PARAMS, LIMB_ANGLES_RAD, DeltaParams
+
+URDF_NAME = "delta.urdf"
+CLOSURES_NAME = "delta_closures.json"
+
+#: Cross-section radius of the bars and short links, m (visual and axial inertia only).
+BAR_RADIUS_M = 0.004
+#: Half disk thickness, m.
+DISK_THICKNESS_M = 0.006
+#: Distance from C_i of each of the two hinge points that close the joint at C (limbs 2, 3), m.
+#: The points are virtual (on the hinge axis); a wider span holds the platform's tilt better
+#: (closure error at 30 solver iterations: 0.05 mm at 15 mm span, 0.01 mm at 50 mm, 0.05 at 100 mm).
+HINGE_HALF_SPAN_M = 0.05
+#: Close each parallelogram by two joint-space gear constraints instead of a point-to-point one.
+PARALLELOGRAM_AS_GEARS = True
+
+
+@dataclass(frozen=True)
+class Link:
+    """One rigid link: mass (kg), centre of mass and inertia (kg m^2, about the COM, link axes)."""
+
+    name: str
+    mass_kg: float
+    com_m: tuple[float, float, float]
+    inertia: tuple[float, float, float]  # ixx, iyy, izz (principal axes along the link axes)
+    visual: str  # an URDF <geometry> body
+    visual_origin: tuple[tuple[float, float, float], tuple[float, float, float]]
+    color: str
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A revolute joint: its frame in the parent link (xyz in m, rpy in rad) and axis."""
+
+    name: str
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Closure:
+    """A loop closure. ``kind="point"``: the same point on two links, given in each link frame (m).
+    ``kind="gear"``: the joint angles of the two links' own (inboard) joints obey
+    q_a + ratio * q_b = 0, the closure of a parallelogram written in joint space."""
+
+    name: str
+    kind: str
+    link_a: str
+    link_b: str
+    point_a_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    point_b_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    ratio: float = 0.0
+    aux_link: str | None = None
+
+
+def _rod(mass: float, length: float, axis: int) -> tuple[float, float, float]:
+    """Inertia of a slender solid cylinder along ``axis`` (0, 1, 2) about its centre."""
+    transverse = mass * (3 * BAR_RADIUS_M**2 + length**2) / 12.0
+    axial = 0.5 * mass * BAR_RADIUS_M**2
+    out = [transverse] * 3
+    out[axis] = axial
+    return tuple(out)  # type: ignore[return-value]
+
+
+def _half_disk_inertia(params: DeltaParams) -> tuple[float, float, float]:
+    """Homogeneous half disk of radius R in its frame's x-z plane, straight edge on z, arc on -x,
+    about its centroid (which lies at x = -r). Thin plate of thickness DISK_THICKNESS_M."""
+    m, R, r, t = params.disk_mass_kg, params.disk_radius_m, params.r_m, DISK_THICKNESS_M
+    i_about_centre = (m * (R**2 / 4 + t**2 / 12), m * R**2 / 2, m * (R**2 / 4 + t**2 / 12))
+    return (i_about_centre[0], i_about_centre[1] - m * r**2, i_about_centre[2] - m * r**2)
+
+
+def build_mechanism(params: DeltaParams = DEFAULT_PARAMS) -> tuple[list[Link], list[Joint], list[Closure]]:
+    """Links (base first, in depth-first order), joints and closures for a DeltaParams."""
+    p = params
+    w = p.parallelogram_width_m
+    links: list[Link] = [
+        Link(
+            "base",
+            0.0,
+            (0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0),
+            f'<cylinder radius="{p.base_radius_m + 0.03}" length="0.01"/>',
+            ((-0.02, 0.0, 0.0), (0.0, math.pi / 2, 0.0)),
+            "0.3 0.3 0.3 1",
+        )
+    ]
+    joints: list[Joint] = []
+    closures: list[Closure] = []
+    rod_rpy_y = (math.pi / 2, 0.0, 0.0)  # URDF cylinders lie on z; this turns one onto y
+    for i, phi in enumerate(LIMB_ANGLES_RAD, start=1):
+        phi = float(phi)
+        a = p.base_radius_m
+        joints.append(
+            Joint(
+                f"disk_{i}", "base", f"disk_{i}", (0.0, -a * math.sin(phi), a * math.cos(phi)), (phi, 0, 0), (0, 1, 0)
+            )
+        )
+        links.append(
+            Link(
+                f"disk_{i}",
+                p.disk_mass_kg,
+                (-p.r_m, 0.0, 0.0),
+                _half_disk_inertia(p),
+                f'<cylinder radius="{p.disk_radius_m}" length="{DISK_THICKNESS_M}"/>',
+                ((0.0, 0.0, 0.0), rod_rpy_y),
+                "0.8 0.2 0.2 1" if i == 1 else ("0.2 0.7 0.2 1" if i == 2 else "0.2 0.3 0.8 1"),
+            )
+        )
+        joints.append(Joint(f"b_{i}", f"disk_{i}", f"upper_{i}", (0.0, 0.0, p.disk_radius_m), (0, 0, 0), (0, 1, 0)))
+        links.append(
+            Link(
+                f"upper_{i}",
+                p.short_link_mass_kg,
+                (0.0, 0.0, 0.0),
+                _rod(p.short_link_mass_kg, w, 1),
+                f'<cylinder radius="{BAR_RADIUS_M}" length="{w}"/>',
+                ((0.0, 0.0, 0.0), rod_rpy_y),
+                "0.7 0.7 0.7 1",
+            )
+        )
+        bar_visual = f'<cylinder radius="{BAR_RADIUS_M}" length="{p.bar_length_m}"/>'
+        bar_origin = ((0.0, 0.0, p.bar_length_m / 2), (0.0, 0.0, 0.0))
+        bar_inertia = _rod(p.long_link_mass_kg, p.bar_length_m, 2)
+        bar_com = (0.0, 0.0, p.bar_length_m / 2)
+        joints.append(Joint(f"ua_{i}", f"upper_{i}", f"longa_{i}", (0.0, -w / 2, 0.0), (0, 0, 0), (1, 0, 0)))
+        links.append(
+            Link(f"longa_{i}", p.long_link_mass_kg, bar_com, bar_inertia, bar_visual, bar_origin, "0.9 0.9 0.9 1")
+        )
+        joints.append(Joint(f"la_{i}", f"longa_{i}", f"lower_{i}", (0.0, 0.0, p.bar_length_m), (0, 0, 0), (1, 0, 0)))
+        links.append(
+            Link(
+                f"lower_{i}",
+                p.short_link_mass_kg,
+                (0.0, w / 2, 0.0),
+                _rod(p.short_link_mass_kg, w, 1),
+                f'<cylinder radius="{BAR_RADIUS_M}" length="{w}"/>',
+                ((0.0, w / 2, 0.0), rod_rpy_y),
+                "0.7 0.7 0.7 1",
+            )
+        )
+        if i == 1:
+            joints.append(Joint("c_1", "lower_1", "platform", (0.0, w / 2, 0.0), (0, 0, 0), (0, 1, 0)))
+            links.append(_platform_link(p))
+        joints.append(Joint(f"ub_{i}", f"upper_{i}", f"longb_{i}", (0.0, w / 2, 0.0), (0, 0, 0), (1, 0, 0)))
+        links.append(
+            Link(f"longb_{i}", p.long_link_mass_kg, bar_com, bar_inertia, bar_visual, bar_origin, "0.9 0.9 0.9 1")
+        )
+        if PARALLELOGRAM_AS_GEARS:
+            # ua + la = 0 keeps the short links parallel, ua - ub = 0 keeps the bars parallel.
+            closures.append(Closure(f"parallelogram_{i}_lower", "gear", f"longa_{i}", f"lower_{i}", ratio=1.0))
+            closures.append(Closure(f"parallelogram_{i}_bar", "gear", f"longa_{i}", f"longb_{i}", ratio=-1.0))
+        else:
+            closures.append(
+                Closure(
+                    f"parallelogram_{i}", "point", f"longb_{i}", f"lower_{i}", (0.0, 0.0, p.bar_length_m), (0, w, 0)
+                )
+            )
+        if i > 1:
+            # Platform frame: at C_1, level; C_i - C_1 = R(phi_i)[0,0,b] - [0,0,b]. The hinge at C_i is
+            # two point closures on its axis, at C_i -+ h y_i.
+            cy, cz = -p.platform_radius_m * math.sin(phi), p.platform_radius_m * math.cos(phi) - p.platform_radius_m
+            ay, az = math.cos(phi), math.sin(phi)  # the hinge axis y_i in base axes
+            for k, sign in enumerate((-1.0, 1.0)):
+                h = sign * HINGE_HALF_SPAN_M
+                closures.append(
+                    Closure(
+                        f"hinge_c{i}_{k}",
+                        "point",
+                        f"lower_{i}",
+                        "platform",
+                        (0.0, w / 2 + h, 0.0),
+                        (0.0, cy + h * ay, cz + h * az),
+                    )
+                )
+    return links, joints, closures
+
+
+def _platform_link(p: DeltaParams) -> Link:
+    """Platform with handle, a disc of radius b in the Y-Z plane; its COM is the handle point P,
+    which lies b below the frame origin C_1."""
+    m, b, t = p.platform_mass_kg, p.platform_radius_m, 0.02
+    inertia = (m * b**2 / 2, m * (3 * b**2 + t**2) / 12, m * (3 * b**2 + t**2) / 12)
+    return Link(
+        "platform",
+        m,
+        (0.0, 0.0, -b),
+        inertia,
+        f'<cylinder radius="{b}" length="{t}"/>',
+        ((0.0, 0.0, -b), (0.0, math.pi / 2, 0.0)),
+        "0.9 0.6 0.1 1",
+    )
+
+
+def _fmt(v: tuple[float, ...]) -> str:
+    return " ".join(f"{x:.10g}" for x in v)
+
+
+def urdf_text(params: DeltaParams = DEFAULT_PARAMS) -> str:
+    """The URDF of the mechanism's spanning tree. Only the handle has a collision shape, so the
+    mechanism's links never collide with each other; a user may still touch the handle."""
+    links, joints, _ = build_mechanism(params)
+    out = [
+        '<?xml version="1.0"?>',
+        "<!-- Generated by `delta-gym urdf`; do not edit by hand. -->",
+        '<robot name="delta">',
+    ]
+    for link in links:
+        out.append(f"  <link name={quoteattr(link.name)}>")
+        if link.mass_kg > 0:
+            ixx, iyy, izz = link.inertia
+            out += [
+                "    <inertial>",
+                f'      <origin xyz="{_fmt(link.com_m)}" rpy="0 0 0"/>',
+                f'      <mass value="{link.mass_kg:.10g}"/>',
+                f'      <inertia ixx="{ixx:.10g}" iyy="{iyy:.10g}" izz="{izz:.10g}" ixy="0" ixz="0" iyz="0"/>',
+                "    </inertial>",
+            ]
+        (vxyz, vrpy) = link.visual_origin
+        out += [
+            "    <visual>",
+            f'      <origin xyz="{_fmt(vxyz)}" rpy="{_fmt(vrpy)}"/>',
+            f"      <geometry>{link.visual}</geometry>",
+            f'      <material name="{link.name}_color"><color rgba="{link.color}"/></material>',
+            "    </visual>",
+        ]
+        if link.name == "platform":
+            handle = (0.045, 0.0, -params.platform_radius_m)
+            out += [
+                "    <visual>",
+                f'      <origin xyz="{_fmt(handle)}" rpy="0 {math.pi / 2:.10g} 0"/>',
+                '      <geometry><cylinder radius="0.012" length="0.07"/></geometry>',
+                '      <material name="handle_color"><color rgba="0.1 0.1 0.1 1"/></material>',
+                "    </visual>",
+                "    <collision>",
+                f'      <origin xyz="{_fmt(handle)}" rpy="0 {math.pi / 2:.10g} 0"/>',
+                '      <geometry><cylinder radius="0.012" length="0.07"/></geometry>',
+                "    </collision>",
+            ]
+        out.append("  </link>")
+    for j in joints:
+        out += [
+            f'  <joint name={quoteattr(j.name)} type="continuous">',
+            f'    <parent link="{j.parent}"/>',
+            f'    <child link="{j.child}"/>',
+            f'    <origin xyz="{_fmt(j.xyz)}" rpy="{_fmt(j.rpy)}"/>',
+            f'    <axis xyz="{_fmt(j.axis)}"/>',
+            '    <dynamics damping="0" friction="0"/>',
+            "  </joint>",
+        ]
+    out.append("</robot>")
+    return "\n".join(out) + "\n"
+
+
+def closures_json(params: DeltaParams = DEFAULT_PARAMS) -> str:
+    """The loop closures URDF cannot express, as JSON (points in each link's frame, m)."""
+    _, _, closures = build_mechanism(params)
+    data = {
+        "description": "Point-to-point loop closures of delta.urdf; points are in each link's frame (not COM frame).",
+        "closures": [
+            {"name": c.name, "kind": c.kind, "link_a": c.link_a, "link_b": c.link_b}
+            | (
+                {"point_a_m": list(c.point_a_m), "point_b_m": list(c.point_b_m)}
+                if c.kind == "point"
+                else {"ratio": c.ratio, "aux_link": c.aux_link}
+            )
+            for c in closures
+        ],
+    }
+    return json.dumps(data, indent=2) + "\n"
+
+
+def write_description(out_dir: str | Path, params: DeltaParams = DEFAULT_PARAMS) -> tuple[Path, Path]:
+    """Write delta.urdf and delta_closures.json for ``params`` into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    urdf, clos = out / URDF_NAME, out / CLOSURES_NAME
+    urdf.write_text(urdf_text(params))
+    clos.write_text(closures_json(params))
+    return urdf, clos
+
+
+def packaged_description() -> tuple[Path, list[dict]]:
+    """Path of the shipped default URDF and its closures (found with importlib.resources)."""
+    pkg = resources.files("delta_gym.urdf")
+    urdf = pkg / URDF_NAME
+    closures = json.loads((pkg / CLOSURES_NAME).read_text())["closures"]
+    return Path(str(urdf)), closures
+
+
+def joint_positions(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> dict[str, np.ndarray]:
+    """Every joint's angle (rad) that puts the closed chain at disk angles ``alpha`` (..., 3)."""
+    alpha = as_vec3(alpha, "alpha")
+    beta, gamma = passive_angles(alpha, params)
+    theta = gamma - math.pi / 2
+    q: dict[str, np.ndarray] = {}
+    for k in range(3):
+        i = k + 1
+        q[f"disk_{i}"] = alpha[..., k]
+        q[f"b_{i}"] = beta[..., k] - alpha[..., k]
+        q[f"ua_{i}"] = theta[..., k]
+        q[f"ub_{i}"] = theta[..., k]
+        q[f"la_{i}"] = -theta[..., k]
+    q["c_1"] = -beta[..., 0]
+    return q
+
+
+def _rot(axis: tuple[float, float, float], angle: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) about a unit axis (Rodrigues)."""
+    k = np.asarray(axis, dtype=float)
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    s, c = np.sin(angle)[..., None, None], np.cos(angle)[..., None, None]
+    return np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+
+
+def _rpy(rpy: tuple[float, float, float]) -> np.ndarray:
+    r, pch, y = rpy
+    return _rot((0, 0, 1), np.array(y)) @ _rot((0, 1, 0), np.array(pch)) @ _rot((1, 0, 0), np.array(r))
+
+
+def link_frames(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """World pose (position (..., 3), rotation (..., 3, 3)) of every link frame at ``alpha``,
+    by forward kinematics of the tree with ``joint_positions``."""
+    links, joints, _ = build_mechanism(params)
+    q = joint_positions(alpha, params)
+    lead = np.shape(np.asarray(alpha))[:-1]
+    frames = {"base": (np.zeros(lead + (3,)), np.broadcast_to(np.eye(3), lead + (3, 3)))}
+    for j in joints:  # parents come before children in build order
+        pos, rot = frames[j.parent]
+        jrot = rot @ _rpy(j.rpy)
+        frames[j.child] = (
+            pos + np.einsum("...ij,j->...i", rot, np.asarray(j.xyz, float)),
+            jrot @ _rot(j.axis, q[j.name]),
+        )
+    return frames
+
+
+def potential_energy_truth(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> np.ndarray:
+    """U(alpha) (J) summed over every link's own mass at its own centre of mass."""
+    links, _, _ = build_mechanism(params)
+    frames = link_frames(alpha, params)
+    u = 0.0
+    for link in links:
+        if link.mass_kg == 0:
+            continue
+        pos, rot = frames[link.name]
+        com = pos + np.einsum("...ij,j->...i", rot, np.asarray(link.com_m, float))
+        u = u + link.mass_kg * params.gravity_mps2 * com[..., 2]
+    return np.asarray(u)
+
+
+def gravity_torque_truth(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, step_rad: float = 1e-6) -> np.ndarray:
+    """dU/dalpha (N m, (..., 3)) of the full distributed-mass model: the disk torques that hold
+    the mechanism still against gravity, in the compensator's sign convention. Central
+    differences along each alpha_i of ``potential_energy_truth`` (closed chain re-solved each time)."""
+    alpha = as_vec3(alpha, "alpha")
+    forward_kinematics(alpha, params)  # raises on unreachable poses
+    cols = []
+    for e in np.eye(3):
+        cols.append(
+            (
+                potential_energy_truth(alpha + step_rad * e, params)
+                - potential_energy_truth(alpha - step_rad * e, params)
+            )
+            / (2 * step_rad)
+        )
+    return np.stack(cols, axis=-1)

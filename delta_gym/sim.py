@@ -1,0 +1,360 @@
+"""PyBullet simulation of the closed-chain delta with its capstan drive, friction and encoders.
+
+``DeltaSim`` owns one physics client. It loads the URDF spanning tree once, closes the loops with
+point-to-point constraints from the closures file, switches off default motors, damping and the
+joint speed clamp, and steps physics at ``physics_hz`` with disk torques that pass through the
+drive model (saturation, friction, optional cable compliance). It knows nothing of Gymnasium.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+from numpy.typing import ArrayLike
+
+from delta_gym.description import gravity_torque_truth as _truth
+from delta_gym.description import joint_positions, packaged_description, write_description
+from delta_gym.drive import CableRotor, DriveParams, Encoders
+from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
+from delta_gym.kinematics import fk_components, forward_kinematics
+from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """PyBullet constraint-solver settings; the trade-off of accuracy against speed is measured by
+    ``delta-gym bench-sim``. ``erp`` is the global error reduction of the point-to-point closures."""
+
+    iterations: int = 30
+    inner_iterations: int = 4
+    erp: float = 0.8
+    closure_max_force_n: float = 1e5
+    gear_erp: float = 0.8
+
+
+@dataclass
+class SimState:
+    """What one physics step leaves behind (SI units, base frame)."""
+
+    time_s: float
+    alpha_rad: np.ndarray  # true disk angles
+    alpha_dot_radps: np.ndarray
+    encoder_alpha_rad: np.ndarray  # what the encoders report
+    handle_pos_m: np.ndarray
+    handle_vel_mps: np.ndarray
+    joint_torque_nm: np.ndarray  # torque the drive delivered at the disks after saturation (excl. friction)
+    saturated: np.ndarray  # per joint: the command was clipped
+
+
+class DeltaSim:
+    """The simulated device. Entry point for tests, envs and benchmarks.
+
+    Args:
+        params: geometry and masses; the URDF is the shipped one for the defaults, else generated.
+        drive: capstan drive, friction, torque limit and encoders.
+        physics_hz: physics rate (default 1 kHz, a haptic servo rate).
+        gui: open PyBullet's GUI instead of DIRECT.
+        solver: constraint solver settings.
+        closure_tol_m: largest tolerated loop-closure error before SimulationError.
+    """
+
+    def __init__(
+        self,
+        params: DeltaParams = DEFAULT_PARAMS,
+        drive: DriveParams | None = None,
+        physics_hz: float = 1000.0,
+        gui: bool = False,
+        solver: SolverSettings | None = None,
+        closure_tol_m: float = 1e-3,
+        urdf_dir: str | None = None,
+    ) -> None:
+        if not (math.isfinite(physics_hz) and physics_hz > 0):
+            raise DeltaInputError(f"physics_hz must be positive, got {physics_hz}")
+        self.params = params
+        self.drive = drive if drive is not None else DriveParams()
+        self.solver = solver if solver is not None else SolverSettings()
+        self.dt_s = 1.0 / physics_hz
+        self.closure_tol_m = closure_tol_m
+        self.client_id = pb.connect(pb.GUI if gui else pb.DIRECT)
+        cid = self.client_id
+        pb.resetSimulation(physicsClientId=cid)
+        pb.setGravity(0, 0, -params.gravity_mps2, physicsClientId=cid)
+        pb.setTimeStep(self.dt_s, physicsClientId=cid)
+        pb.setPhysicsEngineParameter(
+            numSolverIterations=self.solver.iterations,
+            numNonContactInnerIterations=self.solver.inner_iterations,
+            erp=self.solver.erp,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+            physicsClientId=cid,
+        )
+        urdf_path, closures = self._description(urdf_dir)
+        self.body_id = pb.loadURDF(
+            str(urdf_path),
+            basePosition=[0, 0, 0],
+            useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=cid,
+        )
+        self._index_links()
+        self._setup_dynamics()
+        self._close_loops(closures)
+        self.encoders = Encoders(self.drive)
+        self.rotor = CableRotor(self.drive) if self.drive.cable_stiffness_nm_per_rad is not None else None
+        self._ext_force = np.zeros(3)
+        self._time_s = 0.0
+        self._last_torque = np.zeros(3)
+        self._saturated = np.zeros(3, dtype=bool)
+        self.reset(np.zeros(3))
+
+    # -- construction -------------------------------------------------------------------------
+    def _description(self, urdf_dir: str | None):
+        if urdf_dir is None and self.params == DEFAULT_PARAMS:
+            return packaged_description()
+        import json
+        import tempfile
+
+        out = urdf_dir or tempfile.mkdtemp(prefix="delta_gym_urdf_")
+        urdf, clos = write_description(out, self.params)
+        return urdf, json.loads(clos.read_text())["closures"]
+
+    def _index_links(self) -> None:
+        cid = self.client_id
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {"base": -1}
+        for j in range(pb.getNumJoints(self.body_id, physicsClientId=cid)):
+            info = pb.getJointInfo(self.body_id, j, physicsClientId=cid)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j
+        self.disk_joints = [self.joint_index[f"disk_{i}"] for i in (1, 2, 3)]
+        self.platform_link = self.link_index["platform"]
+        self._com_offset = {
+            name: np.array(pb.getDynamicsInfo(self.body_id, idx, physicsClientId=cid)[3]) if idx >= 0 else np.zeros(3)
+            for name, idx in self.link_index.items()
+        }
+
+    def _setup_dynamics(self) -> None:
+        cid, body = self.client_id, self.body_id
+        pb.changeDynamics(body, -1, linearDamping=0, angularDamping=0, physicsClientId=cid)
+        for j in range(pb.getNumJoints(body, physicsClientId=cid)):
+            pb.changeDynamics(
+                body, j, linearDamping=0, angularDamping=0, jointDamping=0, maxJointVelocity=1e4, physicsClientId=cid
+            )
+            pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, force=0, physicsClientId=cid)
+        if self.drive.cable_stiffness_nm_per_rad is None:
+            # A rigid cable: the rotor's reflected inertia rides on the disk's axis.
+            for j in self.disk_joints:
+                inertia = list(pb.getDynamicsInfo(body, j, physicsClientId=cid)[2])
+                inertia[1] += self.drive.reflected_inertia_kgm2
+                pb.changeDynamics(body, j, localInertiaDiagonal=inertia, physicsClientId=cid)
+        # Coulomb friction at the disk as a velocity motor with target 0 and a torque cap: the
+        # implicit, stick-slip-correct way in PyBullet (an explicit sign(omega) torque chatters).
+        coulomb = self.drive.joint_coulomb_nm
+        if self.drive.cable_stiffness_nm_per_rad is not None:
+            coulomb = self.drive.bearing_coulomb_nm if self.drive.friction else 0.0
+        for j in self.disk_joints:
+            pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, targetVelocity=0, force=coulomb, physicsClientId=cid)
+
+    def _close_loops(self, closures: list[dict]) -> None:
+        cid, body = self.client_id, self.body_id
+        self.constraint_ids = []
+        for c in closures:
+            ia, ib = self.link_index[c["link_a"]], self.link_index[c["link_b"]]
+            if c["kind"] == "gear":
+                cons = pb.createConstraint(
+                    body, ia, body, ib, pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0], physicsClientId=cid
+                )
+                extra = {}
+                pb.changeConstraint(
+                    cons,
+                    gearRatio=c["ratio"],
+                    maxForce=self.solver.closure_max_force_n,
+                    erp=self.solver.gear_erp,
+                    physicsClientId=cid,
+                    **extra,
+                )
+                self.constraint_ids.append(cons)
+                continue
+            # createConstraint pivots are relative to each link's centre-of-mass frame.
+            pa = np.asarray(c["point_a_m"]) - self._com_offset[c["link_a"]]
+            pb_ = np.asarray(c["point_b_m"]) - self._com_offset[c["link_b"]]
+            cons = pb.createConstraint(
+                body, ia, body, ib, pb.JOINT_POINT2POINT, [0, 0, 0], pa.tolist(), pb_.tolist(), physicsClientId=cid
+            )
+            pb.changeConstraint(cons, maxForce=self.solver.closure_max_force_n, physicsClientId=cid)
+            self.constraint_ids.append(cons)
+        self._closures = closures
+
+    # -- state --------------------------------------------------------------------------------
+    def reset(self, alpha: ArrayLike, alpha_dot: ArrayLike | None = None) -> SimState:
+        """Place the whole mechanism exactly at disk angles ``alpha`` (rad), every passive joint
+        consistent with the closed chain, at rest (or with disk speeds ``alpha_dot``, rad/s, the
+        passive joints then moving consistently)."""
+        alpha = as_vec3(alpha, "alpha").reshape(3)
+        forward_kinematics(alpha, self.params)  # raises on unreachable
+        q = joint_positions(alpha, self.params)
+        qd = {name: 0.0 for name in q}
+        if alpha_dot is not None:
+            alpha_dot = as_vec3(alpha_dot, "alpha_dot").reshape(3)
+            h = 1e-7
+            qp, qm = (
+                joint_positions(alpha + h * alpha_dot, self.params),
+                joint_positions(alpha - h * alpha_dot, self.params),
+            )
+            qd = {name: float((qp[name] - qm[name]) / (2 * h)) for name in q}
+        cid = self.client_id
+        for name, value in q.items():
+            pb.resetJointState(self.body_id, self.joint_index[name], float(value), qd[name], physicsClientId=cid)
+        if self.rotor is not None:
+            self.rotor.reset(alpha, np.zeros(3) if alpha_dot is None else alpha_dot)
+        self._ext_force = np.zeros(3)
+        self._time_s = 0.0
+        self._last_torque = np.zeros(3)
+        self._saturated = np.zeros(3, dtype=bool)
+        self._read()
+        return self.state
+
+    def _read(self) -> None:
+        cid = self.client_id
+        js = pb.getJointStates(self.body_id, self.disk_joints, physicsClientId=cid)
+        self._alpha = np.array([js[0][0], js[1][0], js[2][0]])
+        self._alpha_dot = np.array([js[0][1], js[1][1], js[2][1]])
+        ls = pb.getLinkState(self.body_id, self.platform_link, computeLinkVelocity=1, physicsClientId=cid)
+        self._pos = np.array(ls[0])
+        self._vel = np.array(ls[6])
+
+    @property
+    def state(self) -> SimState:
+        motor_side = self._alpha if self.rotor is None else self.rotor.theta
+        return SimState(
+            time_s=self._time_s,
+            alpha_rad=self._alpha.copy(),
+            alpha_dot_radps=self._alpha_dot.copy(),
+            encoder_alpha_rad=self.encoders.read(motor_side),
+            handle_pos_m=self._pos.copy(),
+            handle_vel_mps=self._vel.copy(),
+            joint_torque_nm=self._last_torque.copy(),
+            saturated=self._saturated.copy(),
+        )
+
+    @property
+    def time_s(self) -> float:
+        return self._time_s
+
+    @property
+    def alpha_rad(self) -> np.ndarray:
+        return self._alpha
+
+    @property
+    def handle_pos_m(self) -> np.ndarray:
+        return self._pos
+
+    @property
+    def handle_vel_mps(self) -> np.ndarray:
+        return self._vel
+
+    def encoder_alpha_rad(self) -> np.ndarray:
+        """Disk angles as the encoders report them now (rad)."""
+        return self.encoders.read(self._alpha if self.rotor is None else self.rotor.theta)
+
+    # -- stepping -----------------------------------------------------------------------------
+    def apply_handle_force(self, force_n: ArrayLike) -> None:
+        """An external force (N, base frame) on the handle point P during the next step only."""
+        f = as_vec3(force_n, "force_n").reshape(3)
+        self._ext_force = f
+
+    def saturate(self, joint_torque_nm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clip commanded disk torques at the drive's limit: (delivered, clipped mask)."""
+        lim = self.drive.joint_torque_limit_nm
+        clipped = np.abs(joint_torque_nm) > lim
+        return np.clip(joint_torque_nm, -lim, lim), clipped
+
+    def step(self, joint_torque_nm: ArrayLike) -> SimState:
+        """One physics step with commanded disk torques (N m, at the disks)."""
+        tau = np.asarray(joint_torque_nm, dtype=float).reshape(-1)
+        if tau.shape != (3,) or not np.isfinite(tau).all():
+            raise DeltaInputError(f"joint_torque_nm must be 3 finite values, got {joint_torque_nm!r}")
+        self.step_fast(tau)
+        return self.state
+
+    def step_fast(self, tau: np.ndarray) -> None:
+        """``step`` without input checks or a state copy, for the inner loop of envs and benchmarks;
+        read ``alpha_rad``, ``handle_pos_m`` etc. afterwards."""
+        cid, body = self.client_id, self.body_id
+        lim = self.drive.joint_torque_limit_nm
+        delivered = np.minimum(np.maximum(tau, -lim), lim)
+        self._saturated = delivered != tau
+        self._last_torque = delivered
+        if self.rotor is None:
+            applied = delivered - self.drive.joint_viscous_nms * self._alpha_dot
+        else:
+            applied = self.rotor.cable_torque(self._alpha, self._alpha_dot)
+            if self.drive.friction:
+                applied = applied - self.drive.bearing_viscous_nms * self._alpha_dot
+            self.rotor.step(delivered, self._alpha, self._alpha_dot, self.dt_s)
+        pb.setJointMotorControlArray(
+            body, self.disk_joints, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid
+        )
+        f = self._ext_force
+        if f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0:
+            pb.applyExternalForce(
+                body, self.platform_link, f.tolist(), self._pos.tolist(), pb.WORLD_FRAME, physicsClientId=cid
+            )
+            self._ext_force = np.zeros(3)
+        pb.stepSimulation(physicsClientId=cid)
+        self._time_s += self.dt_s
+        self._read()
+        self._check()
+
+    def closure_error_m(self) -> float:
+        """Distance between the simulated handle and the FK of the simulated disk angles (m)."""
+        a = self._alpha
+        (x, y, z), disc, _ = fk_components(
+            [math.cos(a[0]), math.cos(a[1]), math.cos(a[2])],
+            [math.sin(a[0]), math.sin(a[1]), math.sin(a[2])],
+            self.params,
+            math,
+        )
+        if disc < 0:
+            return math.inf
+        p = self._pos
+        return math.sqrt((p[0] - x) ** 2 + (p[1] - y) ** 2 + (p[2] - z) ** 2)
+
+    def _check(self) -> None:
+        if not (np.isfinite(self._alpha).all() and np.isfinite(self._pos).all() and np.isfinite(self._vel).all()):
+            raise SimulationError(f"simulation produced NaN at t = {self._time_s:.4f} s")
+        err = self.closure_error_m()
+        if err > self.closure_tol_m:
+            raise SimulationError(
+                f"loop closure error {err * 1e3:.3f} mm exceeds {self.closure_tol_m * 1e3:.3f} mm at "
+                f"t = {self._time_s:.4f} s (alpha = {np.round(self._alpha, 4).tolist()} rad)"
+            )
+
+    # -- models and snapshots -----------------------------------------------------------------
+    def gravity_torque_truth(self, alpha: ArrayLike) -> np.ndarray:
+        """Exact static torque (N m) of this simulation's mass model: dU/dalpha with U over every
+        link's own mass and COM, from the model (not from stepping physics)."""
+        return _truth(alpha, self.params)
+
+    def save_state(self) -> int:
+        """A PyBullet snapshot id (``restore_state`` brings it back; the drive rotor is not in it)."""
+        return pb.saveState(physicsClientId=self.client_id)
+
+    def restore_state(self, state_id: int) -> None:
+        pb.restoreState(stateId=state_id, physicsClientId=self.client_id)
+        self._read()
+
+    def close(self) -> None:
+        """Disconnect the physics client (idempotent)."""
+        if getattr(self, "client_id", None) is not None and pb.isConnected(self.client_id):
+            pb.disconnect(physicsClientId=self.client_id)
+        self.client_id = None  # type: ignore[assignment]
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
