@@ -4,21 +4,29 @@ The mechanism is a tree (what URDF can say) plus loop closures (what it cannot).
 
     base -(disk_i: y)-> disk_i -(b_i: y)-> upper_i -(ua_i: x)-> longa_i -(la_i: x)-> lower_i
                                            upper_i -(ub_i: x)-> longb_i
-    lower_1 -(c_1: y)-> platform
 
 ``upper_i``/``lower_i`` are the parallelogram's short links (along the disk axis y_i), ``longa_i``
-and ``longb_i`` its bars. 16 links. Loop closures (the data file next to the URDF):
+and ``longb_i`` its bars. The moving platform hangs from the base through three virtual prismatic
+joints (``platform_x``, ``platform_y``, ``platform_z``; two massless-in-effect slider links of
+SLIDER_MASS_KG that move only horizontally, so they do no work against gravity): it can only
+translate, which is what the three parallelograms enforce on the real device. 18 links.
+
+Loop closures (the data file next to the URDF), exactly the 15 independent constraints that take the
+tree's 18 degrees of freedom to the mechanism's 3, none redundant:
 
 - each parallelogram by two joint-space gear constraints, ua_i + la_i = 0 (short links stay
   parallel) and ua_i - ub_i = 0 (bars stay parallel). This is the same closed-chain kinematics, and
   so the same statics and dynamics, as a point constraint at the free end of ``longb_i``, without
-  that constraint's two redundant rows (measured: better solver convergence, fewer iterations);
-- the hinges at C_2 and C_3 between ``lower_i`` and the platform, each as two point-to-point
-  constraints on the hinge axis.
+  that constraint's redundant rows;
+- each hinge at C_i between ``lower_i`` and the platform as one point-to-point constraint: with
+  the platform level and ``lower_i`` always along y_i, the hinge's axis is already aligned.
+
+A first version closed the loops with point constraints only (21 rows for 13 needed) and hung the
+platform from limb 1: its iterative solve converged poorly (the platform tilted under load).
 
 Joint angles of the closed chain follow from the paper's angles (see ``joint_positions``): the
-disk turns by alpha_i, the joint at B by beta_i - alpha_i, the four corners by
-+-(gamma_i - pi/2), and the platform joint at C_1 by -beta_1, which keeps the platform level.
+disk turns by alpha_i, the joint at B by beta_i - alpha_i, the corners by +-(gamma_i - pi/2), and
+the sliders by the handle position P.
 """
 
 from __future__ import annotations
@@ -44,12 +52,11 @@ CLOSURES_NAME = "delta_closures.json"
 BAR_RADIUS_M = 0.004
 #: Half disk thickness, m.
 DISK_THICKNESS_M = 0.006
-#: Distance from C_i of each of the two hinge points that close the joint at C (limbs 2, 3), m.
-#: The points are virtual (on the hinge axis); a wider span holds the platform's tilt better
-#: (closure error at 30 solver iterations: 0.05 mm at 15 mm span, 0.01 mm at 50 mm, 0.05 at 100 mm).
-HINGE_HALF_SPAN_M = 0.05
-#: Close each parallelogram by two joint-space gear constraints instead of a point-to-point one.
-PARALLELOGRAM_AS_GEARS = True
+#: Mass of each of the two virtual slider links that carry the platform (kg): negligible against the
+#: platform's 0.77 kg, nonzero because a Featherstone link needs mass.
+SLIDER_MASS_KG = 1e-4
+#: Travel of the virtual sliders (m), far outside the workspace.
+SLIDER_RANGE_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -75,6 +82,7 @@ class Joint:
     xyz: tuple[float, float, float]
     rpy: tuple[float, float, float]
     axis: tuple[float, float, float]
+    kind: str = "continuous"  # or "prismatic"
 
 
 @dataclass(frozen=True)
@@ -127,6 +135,27 @@ def build_mechanism(params: DeltaParams = DEFAULT_PARAMS) -> tuple[list[Link], l
     ]
     joints: list[Joint] = []
     closures: list[Closure] = []
+    slider_inertia = (1e-8, 1e-8, 1e-8)
+    for name, parent, axis in (
+        ("slider_x", "base", (1, 0, 0)),
+        ("slider_y", "slider_x", (0, 1, 0)),
+        ("platform", "slider_y", (0, 0, 1)),
+    ):
+        joints.append(Joint(f"platform_{'xyz'[axis.index(1)]}", parent, name, (0, 0, 0), (0, 0, 0), axis, "prismatic"))
+        if name == "platform":
+            links.append(_platform_link(p))
+        else:
+            links.append(
+                Link(
+                    name,
+                    SLIDER_MASS_KG,
+                    (0, 0, 0),
+                    slider_inertia,
+                    '<sphere radius="0.001"/>',
+                    ((0, 0, 0), (0, 0, 0)),
+                    "0 0 0 0",
+                )
+            )
     rod_rpy_y = (math.pi / 2, 0.0, 0.0)  # URDF cylinders lie on z; this turns one onto y
     for i, phi in enumerate(LIMB_ANGLES_RAD, start=1):
         phi = float(phi)
@@ -179,55 +208,30 @@ def build_mechanism(params: DeltaParams = DEFAULT_PARAMS) -> tuple[list[Link], l
                 "0.7 0.7 0.7 1",
             )
         )
-        if i == 1:
-            joints.append(Joint("c_1", "lower_1", "platform", (0.0, w / 2, 0.0), (0, 0, 0), (0, 1, 0)))
-            links.append(_platform_link(p))
         joints.append(Joint(f"ub_{i}", f"upper_{i}", f"longb_{i}", (0.0, w / 2, 0.0), (0, 0, 0), (1, 0, 0)))
         links.append(
             Link(f"longb_{i}", p.long_link_mass_kg, bar_com, bar_inertia, bar_visual, bar_origin, "0.9 0.9 0.9 1")
         )
-        if PARALLELOGRAM_AS_GEARS:
-            # ua + la = 0 keeps the short links parallel, ua - ub = 0 keeps the bars parallel.
-            closures.append(Closure(f"parallelogram_{i}_lower", "gear", f"longa_{i}", f"lower_{i}", ratio=1.0))
-            closures.append(Closure(f"parallelogram_{i}_bar", "gear", f"longa_{i}", f"longb_{i}", ratio=-1.0))
-        else:
-            closures.append(
-                Closure(
-                    f"parallelogram_{i}", "point", f"longb_{i}", f"lower_{i}", (0.0, 0.0, p.bar_length_m), (0, w, 0)
-                )
-            )
-        if i > 1:
-            # Platform frame: at C_1, level; C_i - C_1 = R(phi_i)[0,0,b] - [0,0,b]. The hinge at C_i is
-            # two point closures on its axis, at C_i -+ h y_i.
-            cy, cz = -p.platform_radius_m * math.sin(phi), p.platform_radius_m * math.cos(phi) - p.platform_radius_m
-            ay, az = math.cos(phi), math.sin(phi)  # the hinge axis y_i in base axes
-            for k, sign in enumerate((-1.0, 1.0)):
-                h = sign * HINGE_HALF_SPAN_M
-                closures.append(
-                    Closure(
-                        f"hinge_c{i}_{k}",
-                        "point",
-                        f"lower_{i}",
-                        "platform",
-                        (0.0, w / 2 + h, 0.0),
-                        (0.0, cy + h * ay, cz + h * az),
-                    )
-                )
+        # ua + la = 0 keeps the short links parallel, ua - ub = 0 keeps the bars parallel.
+        closures.append(Closure(f"parallelogram_{i}_lower", "gear", f"longa_{i}", f"lower_{i}", ratio=1.0))
+        closures.append(Closure(f"parallelogram_{i}_bar", "gear", f"longa_{i}", f"longb_{i}", ratio=-1.0))
+        # The hinge at C_i: C_i = P + R(phi_i)[0, 0, b], in the platform frame (at P, level).
+        c_local = (0.0, -p.platform_radius_m * math.sin(phi), p.platform_radius_m * math.cos(phi))
+        closures.append(Closure(f"hinge_c{i}", "point", f"lower_{i}", "platform", (0.0, w / 2, 0.0), c_local))
     return links, joints, closures
 
 
 def _platform_link(p: DeltaParams) -> Link:
-    """Platform with handle, a disc of radius b in the Y-Z plane; its COM is the handle point P,
-    which lies b below the frame origin C_1."""
+    """Platform with handle, a disc of radius b in the Y-Z plane; frame and COM at the handle point P."""
     m, b, t = p.platform_mass_kg, p.platform_radius_m, 0.02
     inertia = (m * b**2 / 2, m * (3 * b**2 + t**2) / 12, m * (3 * b**2 + t**2) / 12)
     return Link(
         "platform",
         m,
-        (0.0, 0.0, -b),
+        (0.0, 0.0, 0.0),
         inertia,
         f'<cylinder radius="{b}" length="{t}"/>',
-        ((0.0, 0.0, -b), (0.0, math.pi / 2, 0.0)),
+        ((0.0, 0.0, 0.0), (0.0, math.pi / 2, 0.0)),
         "0.9 0.6 0.1 1",
     )
 
@@ -265,7 +269,7 @@ def urdf_text(params: DeltaParams = DEFAULT_PARAMS) -> str:
             "    </visual>",
         ]
         if link.name == "platform":
-            handle = (0.045, 0.0, -params.platform_radius_m)
+            handle = (0.045, 0.0, 0.0)
             out += [
                 "    <visual>",
                 f'      <origin xyz="{_fmt(handle)}" rpy="0 {math.pi / 2:.10g} 0"/>',
@@ -280,11 +284,15 @@ def urdf_text(params: DeltaParams = DEFAULT_PARAMS) -> str:
         out.append("  </link>")
     for j in joints:
         out += [
-            f'  <joint name={quoteattr(j.name)} type="continuous">',
+            f'  <joint name={quoteattr(j.name)} type="{j.kind}">',
             f'    <parent link="{j.parent}"/>',
             f'    <child link="{j.child}"/>',
             f'    <origin xyz="{_fmt(j.xyz)}" rpy="{_fmt(j.rpy)}"/>',
             f'    <axis xyz="{_fmt(j.axis)}"/>',
+        ]
+        if j.kind == "prismatic":
+            out.append(f'    <limit lower="{-SLIDER_RANGE_M}" upper="{SLIDER_RANGE_M}" effort="0" velocity="100"/>')
+        out += [
             '    <dynamics damping="0" friction="0"/>',
             "  </joint>",
         ]
@@ -341,7 +349,9 @@ def joint_positions(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> d
         q[f"ua_{i}"] = theta[..., k]
         q[f"ub_{i}"] = theta[..., k]
         q[f"la_{i}"] = -theta[..., k]
-    q["c_1"] = -beta[..., 0]
+    pos = forward_kinematics(alpha, params)
+    for k, axis in enumerate("xyz"):
+        q[f"platform_{axis}"] = pos[..., k]
     return q
 
 
@@ -368,10 +378,12 @@ def link_frames(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> dict[
     for j in joints:  # parents come before children in build order
         pos, rot = frames[j.parent]
         jrot = rot @ _rpy(j.rpy)
-        frames[j.child] = (
-            pos + np.einsum("...ij,j->...i", rot, np.asarray(j.xyz, float)),
-            jrot @ _rot(j.axis, q[j.name]),
-        )
+        origin = pos + np.einsum("...ij,j->...i", rot, np.asarray(j.xyz, float))
+        if j.kind == "prismatic":
+            shift = np.einsum("...ij,j->...i", jrot, np.asarray(j.axis, float)) * q[j.name][..., None]
+            frames[j.child] = (origin + shift, jrot)
+        else:
+            frames[j.child] = (origin, jrot @ _rot(j.axis, q[j.name]))
     return frames
 
 

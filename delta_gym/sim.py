@@ -15,20 +15,23 @@ import numpy as np
 import pybullet as pb
 from numpy.typing import ArrayLike
 
-from delta_gym.description import gravity_torque_truth as _truth
 from delta_gym.description import joint_positions, packaged_description, write_description
 from delta_gym.drive import CableRotor, DriveParams, Encoders
 from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
 from delta_gym.kinematics import fk_components, forward_kinematics
 from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.statics import GravityCompensator, LumpedMasses
 
 
 @dataclass(frozen=True)
 class SolverSettings:
     """PyBullet constraint-solver settings; the trade-off of accuracy against speed is measured by
-    ``delta-gym bench-sim``. ``erp`` is the global error reduction of the point-to-point closures."""
+    ``delta-gym bench-sim``. ``erp`` is the global error reduction of the point-to-point closures,
+    ``gear_erp`` that of the parallelogram gears. The defaults are the cheapest measured setting
+    that keeps the loop-closure error under 0.01 mm at 0.5 m/s handle speed (20 iterations with
+    4 inner: 0.006 mm, against 0.03 mm at 10 and 0.002 mm at 30)."""
 
-    iterations: int = 30
+    iterations: int = 20
     inner_iterations: int = 4
     erp: float = 0.8
     closure_max_force_n: float = 1e5
@@ -102,6 +105,7 @@ class DeltaSim:
         self._index_links()
         self._setup_dynamics()
         self._close_loops(closures)
+        self._truth = GravityCompensator(params, LumpedMasses.exact_split(params))
         self.encoders = Encoders(self.drive)
         self.rotor = CableRotor(self.drive) if self.drive.cable_stiffness_nm_per_rad is not None else None
         self._ext_force = np.zeros(3)
@@ -222,7 +226,9 @@ class DeltaSim:
         js = pb.getJointStates(self.body_id, self.disk_joints, physicsClientId=cid)
         self._alpha = np.array([js[0][0], js[1][0], js[2][0]])
         self._alpha_dot = np.array([js[0][1], js[1][1], js[2][1]])
-        ls = pb.getLinkState(self.body_id, self.platform_link, computeLinkVelocity=1, physicsClientId=cid)
+        ls = pb.getLinkState(
+            self.body_id, self.platform_link, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid
+        )
         self._pos = np.array(ls[0])
         self._vel = np.array(ls[6])
 
@@ -336,8 +342,12 @@ class DeltaSim:
     # -- models and snapshots -----------------------------------------------------------------
     def gravity_torque_truth(self, alpha: ArrayLike) -> np.ndarray:
         """Exact static torque (N m) of this simulation's mass model: dU/dalpha with U over every
-        link's own mass and COM, from the model (not from stepping physics)."""
-        return _truth(alpha, self.params)
+        link's own mass and COM, from the model (not from stepping physics).
+
+        Evaluated in closed form through ``LumpedMasses.exact_split`` (microseconds, usable in the
+        1 kHz loop); ``delta_gym.description.gravity_torque_truth`` computes the same from the link
+        table and tree kinematics, and the tests check that the two agree."""
+        return self._truth.torque(alpha)
 
     def save_state(self) -> int:
         """A PyBullet snapshot id (``restore_state`` brings it back; the drive rotor is not in it)."""

@@ -49,6 +49,15 @@ class LumpedMasses:
         m_para = params.parallelogram_mass_kg
         return cls(params.disk_mass_kg * params.r_m, 2.0 / 3.0 * m_para, m_para + params.platform_mass_kg)
 
+    @classmethod
+    def exact_split(cls, params: DeltaParams = DEFAULT_PARAMS) -> LumpedMasses:
+        """The exact static lumping of uniform bars: half of each parallelogram at B_i (the upper
+        short link and half of each bar), half at C_i, which moves with P. For gravity alone this
+        is not an approximation: with the half disk's centroid at r, it reproduces the potential
+        energy of the distributed-mass device up to a constant."""
+        half = params.long_link_mass_kg + params.short_link_mass_kg
+        return cls(params.disk_mass_kg * params.r_m, half, params.platform_mass_kg + 3.0 * half)
+
     def as_array(self) -> np.ndarray:
         return np.array([self.disk_moment_kgm, self.upper_mass_kg, self.lower_mass_kg])
 

@@ -8,6 +8,51 @@
       <material name="base_color"><color rgba="0.3 0.3 0.3 1"/></material>
     </visual>
   </link>
+  <link name="slider_x">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.0001"/>
+      <inertia ixx="1e-08" iyy="1e-08" izz="1e-08" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.001"/></geometry>
+      <material name="slider_x_color"><color rgba="0 0 0 0"/></material>
+    </visual>
+  </link>
+  <link name="slider_y">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.0001"/>
+      <inertia ixx="1e-08" iyy="1e-08" izz="1e-08" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.001"/></geometry>
+      <material name="slider_y_color"><color rgba="0 0 0 0"/></material>
+    </visual>
+  </link>
+  <link name="platform">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.7688"/>
+      <inertia ixx="0.00162409" iyy="0.0008376716667" izz="0.0008376716667" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.065" length="0.02"/></geometry>
+      <material name="platform_color"><color rgba="0.9 0.6 0.1 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0.045 0 0" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.012" length="0.07"/></geometry>
+      <material name="handle_color"><color rgba="0.1 0.1 0.1 1"/></material>
+    </visual>
+    <collision>
+      <origin xyz="0.045 0 0" rpy="0 1.570796327 0"/>
+      <geometry><cylinder radius="0.012" length="0.07"/></geometry>
+    </collision>
+  </link>
   <link name="disk_1">
     <inertial>
       <origin xyz="-0.05092958179 0 0" rpy="0 0 0"/>
@@ -55,27 +100,6 @@
       <geometry><cylinder radius="0.004" length="0.04"/></geometry>
       <material name="lower_1_color"><color rgba="0.7 0.7 0.7 1"/></material>
     </visual>
-  </link>
-  <link name="platform">
-    <inertial>
-      <origin xyz="0 0 -0.065" rpy="0 0 0"/>
-      <mass value="0.7688"/>
-      <inertia ixx="0.00162409" iyy="0.0008376716667" izz="0.0008376716667" ixy="0" ixz="0" iyz="0"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 -0.065" rpy="0 1.570796327 0"/>
-      <geometry><cylinder radius="0.065" length="0.02"/></geometry>
-      <material name="platform_color"><color rgba="0.9 0.6 0.1 1"/></material>
-    </visual>
-    <visual>
-      <origin xyz="0.045 0 -0.065" rpy="0 1.570796327 0"/>
-      <geometry><cylinder radius="0.012" length="0.07"/></geometry>
-      <material name="handle_color"><color rgba="0.1 0.1 0.1 1"/></material>
-    </visual>
-    <collision>
-      <origin xyz="0.045 0 -0.065" rpy="0 1.570796327 0"/>
-      <geometry><cylinder radius="0.012" length="0.07"/></geometry>
-    </collision>
   </link>
   <link name="longb_1">
     <inertial>
@@ -209,6 +233,30 @@
       <material name="longb_3_color"><color rgba="0.9 0.9 0.9 1"/></material>
     </visual>
   </link>
+  <joint name="platform_x" type="prismatic">
+    <parent link="base"/>
+    <child link="slider_x"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="1 0 0"/>
+    <limit lower="-1.0" upper="1.0" effort="0" velocity="100"/>
+    <dynamics damping="0" friction="0"/>
+  </joint>
+  <joint name="platform_y" type="prismatic">
+    <parent link="slider_x"/>
+    <child link="slider_y"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.0" upper="1.0" effort="0" velocity="100"/>
+    <dynamics damping="0" friction="0"/>
+  </joint>
+  <joint name="platform_z" type="prismatic">
+    <parent link="slider_y"/>
+    <child link="platform"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1.0" upper="1.0" effort="0" velocity="100"/>
+    <dynamics damping="0" friction="0"/>
+  </joint>
   <joint name="disk_1" type="continuous">
     <parent link="base"/>
     <child link="disk_1"/>
@@ -235,13 +283,6 @@
     <child link="lower_1"/>
     <origin xyz="0 0 0.255" rpy="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <dynamics damping="0" friction="0"/>
-  </joint>
-  <joint name="c_1" type="continuous">
-    <parent link="lower_1"/>
-    <child link="platform"/>
-    <origin xyz="0 0.02 0" rpy="0 0 0"/>
-    <axis xyz="0 1 0"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <joint name="ub_1" type="continuous">

@@ -1,0 +1,304 @@
+"""Validation of the simulated device against the analytic model (the paper's ADAMS check, with
+PyBullet in ADAMS's place): loop closure in motion, static holding torques against the exact
+gravity torque, the paper's Figs. 7-9, and the analytic-versus-simulated gap over the workspace.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from delta_gym.drive import DriveParams
+from delta_gym.kinematics import forward_kinematics, inverse_kinematics, jacobian
+from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.sim import DeltaSim, SolverSettings
+from delta_gym.statics import GravityCompensator
+
+#: Gains of the holding controller (PID on the disk angles around the exact gravity torque).
+HOLD_KP_NM_PER_RAD = 20.0
+HOLD_KD_NMS_PER_RAD = 0.3
+HOLD_KI_NM_PER_RAD_S = 300.0
+
+
+def holding_torque(
+    sim: DeltaSim,
+    alpha: ArrayLike,
+    handle_force_n: ArrayLike | None = None,
+    settle_s: float = 0.6,
+    average_s: float = 0.2,
+) -> np.ndarray:
+    """The disk torques (N m) that hold the simulated device still at ``alpha`` while the handle
+    pushes on the hand with ``handle_force_n`` (the hand then pushes back with minus that force).
+
+    A PID on the disk angles with the exact gravity torque as feed-forward settles the device; its
+    mean command over the last ``average_s`` is the holding torque. With friction on, the result is
+    only defined within the friction band: compare with friction off.
+    """
+    alpha = np.asarray(alpha, dtype=float)
+    force = np.zeros(3) if handle_force_n is None else np.asarray(handle_force_n, dtype=float)
+    sim.reset(alpha)
+    feed = sim.gravity_torque_truth(alpha) + jacobian(alpha, sim.params).T @ force
+    integral = np.zeros(3)
+    n_settle, n_avg = round(settle_s / sim.dt_s), round(average_s / sim.dt_s)
+    total = np.zeros(3)
+    for k in range(n_settle + n_avg):
+        err = alpha - sim.alpha_rad
+        integral += err * sim.dt_s
+        tau = feed + HOLD_KP_NM_PER_RAD * err - HOLD_KD_NMS_PER_RAD * sim._alpha_dot + HOLD_KI_NM_PER_RAD_S * integral
+        if force.any():
+            sim.apply_handle_force(-force)
+        sim.step_fast(tau)
+        if k >= n_settle:
+            total += tau
+    return total / n_avg
+
+
+def random_workspace_poses(
+    n: int, seed: int, params: DeltaParams = DEFAULT_PARAMS, radius_m: float = 0.06
+) -> np.ndarray:
+    """``n`` joint vectors of handle positions drawn uniformly in a ball around the home pose
+    (inside the usable workspace), through the IK."""
+    from delta_gym.operator import usable_positions
+
+    rng = np.random.default_rng(seed)
+    home = forward_kinematics(np.zeros(3), params)
+    out = []
+    while len(out) < n:
+        d = rng.normal(size=(4 * n, 3))
+        d *= (radius_m * rng.uniform(size=(4 * n, 1)) ** (1 / 3)) / np.linalg.norm(d, axis=1, keepdims=True)
+        pts = home + d
+        out.extend(pts[usable_positions(pts, params)])
+    return inverse_kinematics(np.array(out[:n]), params)
+
+
+@dataclass
+class ClosureResult:
+    max_closure_error_m: float
+    median_closure_error_m: float
+    max_handle_speed_mps: float
+    duration_s: float
+
+
+def closure_in_motion(
+    sim: DeltaSim, seed: int = 0, duration_s: float = 4.0, amplitude_m=(0.05, 0.10), reach_time_s=(0.25, 0.4)
+) -> ClosureResult:
+    """Drive the device along fast minimum-jerk reaches (PD on the IK of the path plus the exact
+    gravity torque) and record the distance between the simulated handle and the FK of the
+    simulated disk angles at every step."""
+    from delta_gym.operator import reaching_motion
+
+    rng = np.random.default_rng(seed)
+    home = forward_kinematics(np.zeros(3), sim.params)
+    path = reaching_motion(rng, home, duration_s, sim.params, amplitude_m, reach_time_s, pause_s=(0.05, 0.15))
+    n = round(duration_s / sim.dt_s)
+    t = np.arange(1, n + 1) * sim.dt_s
+    pos, vel, _ = path.sample_many(t)
+    alpha_ref = inverse_kinematics(pos, sim.params)
+    jac = jacobian(alpha_ref, sim.params)
+    alpha_dot_ref = np.linalg.solve(jac, vel[..., None])[..., 0]
+    sim.reset(alpha_ref[0])
+    errs = np.empty(n)
+    speeds = np.empty(n)
+    kp, kd = 60.0, 1.5
+    for k in range(n):
+        a = sim.alpha_rad
+        tau = sim.gravity_torque_truth(a) + kp * (alpha_ref[k] - a) + kd * (alpha_dot_ref[k] - sim._alpha_dot)
+        sim.step_fast(tau)
+        errs[k] = sim.closure_error_m()
+        speeds[k] = np.linalg.norm(sim.handle_vel_mps)
+    return ClosureResult(float(errs.max()), float(np.median(errs)), float(speeds.max()), duration_s)
+
+
+@dataclass
+class StaticsResult:
+    n_poses: int
+    max_error_nm: float
+    median_error_nm: float
+    max_truth_vs_analytic_nm: float
+
+
+def statics_check(sim: DeltaSim, n_poses: int = 50, seed: int = 1, settle_s: float = 0.6) -> StaticsResult:
+    """Holding torque of the simulation against ``gravity_torque_truth`` at random poses."""
+    poses = random_workspace_poses(n_poses, seed, sim.params)
+    comp = GravityCompensator(sim.params)
+    errs, gaps = [], []
+    for a in poses:
+        truth = sim.gravity_torque_truth(a)
+        errs.append(np.abs(holding_torque(sim, a, settle_s=settle_s) - truth).max())
+        gaps.append(np.abs(comp.torque(a) - truth).max())
+    return StaticsResult(n_poses, float(np.max(errs)), float(np.median(errs)), float(np.max(gaps)))
+
+
+@dataclass
+class PaperComparison:
+    """Figs. 7-9: analytic compensator against simulated holding torques (N m)."""
+
+    alpha_deg: list[float]
+    forces_n: list[float]
+    analytic_nm: list[list[list[float]]]  # [force][angle][joint]
+    simulated_nm: list[list[list[float]]]
+    max_diff_per_joint_nm: dict[str, list[float]] = field(default_factory=dict)  # force -> per joint
+
+
+def paper_comparison(
+    sim: DeltaSim, alpha_deg: ArrayLike = tuple(range(11)), forces_n: ArrayLike = (0.0, 3.0, 5.0)
+) -> PaperComparison:
+    """alpha_1 = alpha_2 = alpha_3 over ``alpha_deg``, the handle pushing on the hand with F along
+    +Z: the paper's compensator (eq. 19) against the torque that holds the simulated device."""
+    comp = GravityCompensator(sim.params)
+    angles = np.asarray(alpha_deg, dtype=float)
+    ana, simu, diffs = [], [], {}
+    for f in forces_n:
+        force = np.array([0.0, 0.0, float(f)])
+        a_rows, s_rows = [], []
+        for deg in angles:
+            alpha = np.deg2rad([deg, deg, deg])
+            a_rows.append(comp.torque(alpha, force).tolist())
+            s_rows.append(holding_torque(sim, alpha, force).tolist())
+        ana.append(a_rows)
+        simu.append(s_rows)
+        diffs[f"{float(f):g}"] = np.abs(np.array(a_rows) - np.array(s_rows)).max(axis=0).tolist()
+    return PaperComparison(angles.tolist(), [float(f) for f in forces_n], ana, simu, diffs)
+
+
+def write_paper_comparison(result: PaperComparison, out_dir: Path) -> list[Path]:
+    """CSV of both halves and one PNG per force, analytic solid, simulated dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = ["force_n,alpha_deg,tau1_analytic_nm,tau2_analytic_nm,tau3_analytic_nm,tau1_sim_nm,tau2_sim_nm,tau3_sim_nm"]
+    files = []
+    for fi, f in enumerate(result.forces_n):
+        for ai, deg in enumerate(result.alpha_deg):
+            vals = result.analytic_nm[fi][ai] + result.simulated_nm[fi][ai]
+            rows.append(f"{f:g},{deg:g}," + ",".join(f"{v:.6f}" for v in vals))
+        fig, ax = plt.subplots(figsize=(6, 4))
+        colors = ["tab:red", "tab:green", "tab:blue"]
+        for j in range(3):
+            ax.plot(
+                result.alpha_deg,
+                [r[j] for r in result.analytic_nm[fi]],
+                "-",
+                color=colors[j],
+                label=f"joint {j + 1} analytic (eq. 19)",
+            )
+            ax.plot(
+                result.alpha_deg,
+                [r[j] for r in result.simulated_nm[fi]],
+                "--o",
+                ms=3,
+                color=colors[j],
+                label=f"joint {j + 1} PyBullet holding",
+            )
+        ax.set_xlabel("alpha_1 = alpha_2 = alpha_3 (deg)")
+        ax.set_ylabel("joint torque (N m)")
+        ax.set_title(f"Fig. {7 + fi} reproduced: F = {f:g} N along Z")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = out_dir / f"fig{7 + fi}_F{f:g}N_analytic_vs_pybullet.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+    csv = out_dir / "figs7-9_analytic_vs_pybullet.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    return [csv, *files]
+
+
+def workspace_gap(
+    sim: DeltaSim | None, n_sim: int = 100, n_model: int = 20000, seed: int = 2, params: DeltaParams = DEFAULT_PARAMS
+) -> dict[str, np.ndarray]:
+    """Analytic compensator minus exact gravity torque over the workspace (N m, per joint): densely
+    from the model, and at ``n_sim`` poses from simulated holding (skipped if ``sim`` is None)."""
+    comp = GravityCompensator(params)
+    poses = random_workspace_poses(n_model, seed, params)
+    from delta_gym.description import gravity_torque_truth
+
+    out = {"model_poses": poses, "model_gap_nm": comp.torque(poses) - gravity_torque_truth(poses, params)}
+    if sim is not None:
+        sp = poses[:n_sim]
+        held = np.array([holding_torque(sim, a) for a in sp])
+        out["sim_poses"] = sp
+        out["sim_gap_nm"] = comp.torque(sp) - held
+    return out
+
+
+def plot_workspace_gap(gap: dict[str, np.ndarray], path: Path, params: DeltaParams = DEFAULT_PARAMS) -> Path:
+    """Histogram of the per-joint gap and a map of its largest entry over the handle positions."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for j in range(3):
+        axes[0].hist(1e3 * gap["model_gap_nm"][:, j], bins=60, alpha=0.5, label=f"joint {j + 1} (model)")
+    if "sim_gap_nm" in gap:
+        axes[0].hist(
+            1e3 * gap["sim_gap_nm"].ravel(),
+            bins=30,
+            histtype="step",
+            color="k",
+            lw=1.5,
+            label="all joints (PyBullet holding)",
+        )
+    axes[0].set_xlabel("analytic compensator - exact gravity torque (mN m)")
+    axes[0].set_ylabel("poses")
+    axes[0].legend(fontsize=7)
+    pos = forward_kinematics(gap["model_poses"], params)
+    worst = 1e3 * np.abs(gap["model_gap_nm"]).max(axis=1)
+    sc = axes[1].scatter(1e3 * pos[:, 1], 1e3 * pos[:, 2], c=worst, s=3, cmap="viridis")
+    axes[1].set_xlabel("y (mm)")
+    axes[1].set_ylabel("z (mm)")
+    axes[1].set_aspect("equal")
+    axes[1].set_title("largest joint gap over the workspace (front view)")
+    fig.colorbar(sc, ax=axes[1], label="mN m")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_validation(
+    out_dir: str | Path, quick: bool = False, solver: SolverSettings | None = None, progress: bool = True
+) -> dict:
+    """Everything above, with files in ``out_dir``; returns the figures as a JSON-able dict."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sim = DeltaSim(drive=DriveParams().ideal(), solver=solver)
+    from rich.progress import Progress
+
+    with Progress(disable=not progress, transient=True) as bar:
+        task = bar.add_task("validate", total=4)
+        closure = closure_in_motion(sim, duration_s=1.0 if quick else 4.0)
+        bar.advance(task)
+        statics = statics_check(sim, n_poses=8 if quick else 50, settle_s=0.4 if quick else 0.6)
+        bar.advance(task)
+        paper = paper_comparison(sim, np.linspace(0, 10, 3 if quick else 11))
+        files = write_paper_comparison(paper, out)
+        bar.advance(task)
+        gap = workspace_gap(sim, n_sim=5 if quick else 100, n_model=2000 if quick else 20000)
+        files.append(plot_workspace_gap(gap, out / "workspace_gap.png"))
+        bar.advance(task)
+    sim.close()
+    result = {
+        "closure": asdict(closure),
+        "statics": asdict(statics),
+        "paper_max_diff_per_joint_nm": paper.max_diff_per_joint_nm,
+        "workspace_gap_nm": {
+            "model_max_abs": float(np.abs(gap["model_gap_nm"]).max()),
+            "model_median_abs": float(np.median(np.abs(gap["model_gap_nm"]))),
+            "sim_max_abs": float(np.abs(gap["sim_gap_nm"]).max()),
+        },
+        "files": [str(f) for f in files],
+    }
+    (out / "validation.json").write_text(json.dumps(result, indent=2))
+    return result
