@@ -103,11 +103,10 @@ class DeltaSim:
             physicsClientId=cid,
         )
         self._index_links()
-        self._setup_dynamics()
-        self._close_loops(closures)
-        self._truth = GravityCompensator(params, LumpedMasses.exact_split(params))
         self.encoders = Encoders(self.drive)
         self.rotor = CableRotor(self.drive) if self.drive.cable_stiffness_nm_per_rad is not None else None
+        self._setup_dynamics()
+        self._close_loops(closures)
         self._ext_force = np.zeros(3)
         self._time_s = 0.0
         self._last_torque = np.zeros(3)
@@ -148,19 +147,75 @@ class DeltaSim:
                 body, j, linearDamping=0, angularDamping=0, jointDamping=0, maxJointVelocity=1e4, physicsClientId=cid
             )
             pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, force=0, physicsClientId=cid)
-        if self.drive.cable_stiffness_nm_per_rad is None:
-            # A rigid cable: the rotor's reflected inertia rides on the disk's axis.
-            for j in self.disk_joints:
-                inertia = list(pb.getDynamicsInfo(body, j, physicsClientId=cid)[2])
+        self._nominal_dynamics = {
+            j: pb.getDynamicsInfo(body, j, physicsClientId=cid)[:3:2]
+            for j in range(pb.getNumJoints(body, physicsClientId=cid))
+        }  # link index -> (mass, local inertia diagonal) as loaded from the URDF
+        self._mass_scales = {"disk": 1.0, "bars": 1.0, "platform": 1.0}
+        self._apply_dynamics()
+
+    def _link_group(self, name: str) -> str | None:
+        if name.startswith("disk"):
+            return "disk"
+        if name.startswith(("upper", "lower", "long")):
+            return "bars"
+        return "platform" if name == "platform" else None
+
+    def _apply_dynamics(self) -> None:
+        """Push masses (scaled), the rotor's reflected inertia and the friction motors to PyBullet."""
+        cid, body = self.client_id, self.body_id
+        rigid = self.drive.cable_stiffness_nm_per_rad is None
+        for name, j in self.link_index.items():
+            group = self._link_group(name)
+            if j < 0 or group is None:
+                continue
+            mass, inertia = self._nominal_dynamics[j]
+            scale = self._mass_scales[group]
+            inertia = [scale * v for v in inertia]
+            if group == "disk" and rigid:
+                # A rigid cable: the rotor's reflected inertia rides on the disk's axis.
                 inertia[1] += self.drive.reflected_inertia_kgm2
-                pb.changeDynamics(body, j, localInertiaDiagonal=inertia, physicsClientId=cid)
+            pb.changeDynamics(body, j, mass=scale * mass, localInertiaDiagonal=inertia, physicsClientId=cid)
         # Coulomb friction at the disk as a velocity motor with target 0 and a torque cap: the
         # implicit, stick-slip-correct way in PyBullet (an explicit sign(omega) torque chatters).
         coulomb = self.drive.joint_coulomb_nm
-        if self.drive.cable_stiffness_nm_per_rad is not None:
+        if not rigid:
             coulomb = self.drive.bearing_coulomb_nm if self.drive.friction else 0.0
         for j in self.disk_joints:
             pb.setJointMotorControl2(body, j, pb.VELOCITY_CONTROL, targetVelocity=0, force=coulomb, physicsClientId=cid)
+        p = self.params
+        s = self._mass_scales
+        half = p.long_link_mass_kg + p.short_link_mass_kg
+        self._truth = GravityCompensator(
+            p,
+            LumpedMasses(
+                s["disk"] * p.disk_mass_kg * p.r_m,
+                s["bars"] * half,
+                s["platform"] * p.platform_mass_kg + 3 * s["bars"] * half,
+            ),
+        )
+
+    def set_dynamics(
+        self,
+        drive: DriveParams | None = None,
+        disk_mass_scale: float = 1.0,
+        bar_mass_scale: float = 1.0,
+        platform_mass_scale: float = 1.0,
+    ) -> None:
+        """Change the drive and scale the link masses and inertias (per group) without reloading the
+        URDF: what domain randomisation draws per episode. ``gravity_torque_truth`` follows."""
+        for value in (disk_mass_scale, bar_mass_scale, platform_mass_scale):
+            if not (math.isfinite(value) and value > 0):
+                raise DeltaInputError(f"mass scales must be positive, got {value}")
+        if drive is not None:
+            if (drive.cable_stiffness_nm_per_rad is None) != (self.drive.cable_stiffness_nm_per_rad is None):
+                raise DeltaInputError("set_dynamics cannot switch cable compliance on or off; make a new DeltaSim")
+            self.drive = drive
+            self.encoders = Encoders(drive)
+            if self.rotor is not None:
+                self.rotor = CableRotor(drive)
+        self._mass_scales = {"disk": disk_mass_scale, "bars": bar_mass_scale, "platform": platform_mass_scale}
+        self._apply_dynamics()
 
     def _close_loops(self, closures: list[dict]) -> None:
         cid, body = self.client_id, self.body_id

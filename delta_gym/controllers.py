@@ -1,0 +1,115 @@
+"""Controllers, analytic or learned, behind one interface so that one evaluator scores them all.
+
+A device controller has two parts, as on a real haptic device:
+
+- ``compensator``: a static model run in the 1 kHz servo loop on the encoder angles, returning
+  T = dU/dalpha + J^T F_des (N m). Every static compensator here is a ``GravityCompensator`` with
+  its own lumped masses: ``none`` (all zero: the motors only render F_des), ``analytic`` (the
+  paper's eq. 19), ``calibrated`` (masses identified from holding data), ``exact`` (the simulated
+  device's own exact mass split: an oracle no real device has);
+- ``act(observation) -> action``: the residual in [-1, 1]^3 at the control rate, scaled by the env's
+  residual limit. Zero for the static controllers; a trained policy for the learned ones.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from delta_gym.errors import DeltaInputError
+from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.statics import GravityCompensator, LumpedMasses
+
+COMPENSATORS = ("none", "analytic", "calibrated", "exact")
+
+
+def load_calibration(path: str | Path | None = None) -> LumpedMasses:
+    """Lumped masses written by ``delta-gym calibrate`` (default: the shipped calibration)."""
+    if path is None:
+        from importlib import resources
+
+        text = (resources.files("delta_gym") / "data" / "calibration.json").read_text()
+    else:
+        text = Path(path).read_text()
+    data = json.loads(text)["masses"]
+    return LumpedMasses(data["disk_moment_kgm"], data["upper_mass_kg"], data["lower_mass_kg"])
+
+
+def make_compensator(
+    name: str | GravityCompensator, params: DeltaParams = DEFAULT_PARAMS, calibration: str | Path | None = None
+) -> GravityCompensator:
+    """The static compensator called ``name`` (one of COMPENSATORS), or ``name`` itself."""
+    if isinstance(name, GravityCompensator):
+        return name
+    if name == "none":
+        return GravityCompensator(params, LumpedMasses(0.0, 0.0, 0.0))
+    if name == "analytic":
+        return GravityCompensator(params)
+    if name == "calibrated":
+        return GravityCompensator(params, load_calibration(calibration))
+    if name == "exact":
+        return GravityCompensator(params, LumpedMasses.exact_split(params))
+    raise DeltaInputError(f"unknown compensator {name!r}; choose one of {COMPENSATORS}")
+
+
+class Controller(Protocol):
+    """What the evaluator needs of any controller."""
+
+    name: str
+    compensator: str
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Residual action in [-1, 1]^3 for one control step."""
+        ...
+
+    def reset(self) -> None: ...
+
+
+@dataclass
+class StaticController:
+    """A static compensator with no residual (``none``, ``analytic``, ``calibrated``, ``exact``)."""
+
+    compensator: str
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if self.compensator not in COMPENSATORS:
+            raise DeltaInputError(f"unknown compensator {self.compensator!r}; choose one of {COMPENSATORS}")
+        self.name = self.name or self.compensator
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        return np.zeros(3, dtype=np.float32)
+
+    def reset(self) -> None:
+        pass
+
+
+class ResidualPolicyController:
+    """A static compensator plus a trained stable-baselines3 policy's residual (deterministic)."""
+
+    def __init__(self, model, compensator: str = "analytic", name: str | None = None) -> None:
+        self.model = model
+        self.compensator = compensator
+        self.name = name or f"{compensator}+residual"
+
+    @classmethod
+    def load(cls, path: str | Path, compensator: str = "analytic", name: str | None = None) -> ResidualPolicyController:
+        """Load a policy saved by ``training/train.py`` (SAC or TD3, found from the zip's metadata)."""
+        from stable_baselines3 import SAC, TD3
+
+        path = Path(path)
+        meta = path.with_suffix(".json")
+        algo = json.loads(meta.read_text()).get("algo", "sac") if meta.exists() else "sac"
+        model = {"sac": SAC, "td3": TD3}[algo.lower()].load(path, device="cpu")
+        return cls(model, compensator, name)
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(observation, deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+    def reset(self) -> None:
+        pass

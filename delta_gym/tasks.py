@@ -1,0 +1,144 @@
+"""Tasks: what the operator intends and what the virtual world should feel like, per episode.
+
+A task draws, from the env's seeded generator, a start point, the operator's intended motion for the
+whole episode and the virtual environment that gives F_des. It knows nothing of PyBullet or of
+Gymnasium; ``DeltaHapticEnv`` composes a task with the device and the hand (as panda-gym composes
+a robot and a task).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from delta_gym.operator import (
+    DEFAULT_MARGIN_RAD,
+    MinimumJerkPath,
+    MotionGenerationError,
+    SpeedClass,
+    hold_motion,
+    reaching_motion,
+    usable_positions,
+    usable_segments,
+)
+from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.world import FreeSpace, VirtualEnvironment, VirtualWall
+
+#: Centre of the region where episodes start: on the X axis, where a ball of 8 cm radius is usable.
+WORKSPACE_CENTRE_M = np.array([0.22, 0.0, 0.0])
+#: Episodes start uniformly inside this ball around WORKSPACE_CENTRE_M (m).
+START_RADIUS_M = 0.05
+
+
+@dataclass
+class Episode:
+    """What a task gives for one episode."""
+
+    start_m: np.ndarray
+    motion: MinimumJerkPath
+    world: VirtualEnvironment
+
+
+def random_start(rng: np.random.Generator, params: DeltaParams = DEFAULT_PARAMS, radius_m: float = START_RADIUS_M) -> np.ndarray:
+    """A usable point drawn uniformly in the ball of ``radius_m`` around WORKSPACE_CENTRE_M."""
+    for _ in range(100):
+        d = rng.normal(size=(32, 3))
+        d *= radius_m * rng.uniform(size=(32, 1)) ** (1 / 3) / np.linalg.norm(d, axis=1, keepdims=True)
+        pts = WORKSPACE_CENTRE_M + d
+        ok = usable_positions(pts, params, margin_rad=2 * DEFAULT_MARGIN_RAD)
+        if ok.any():
+            return pts[int(np.argmax(ok))]
+    raise MotionGenerationError("no usable start point found around the workspace centre")
+
+
+class Task:
+    """Base class: ``sample(rng, duration_s)`` returns an Episode."""
+
+    name = "task"
+
+    def __init__(self, params: DeltaParams = DEFAULT_PARAMS) -> None:
+        self.params = params
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        raise NotImplementedError
+
+
+class FreeSpaceTask(Task):
+    """Free space: minimum-jerk reaches between random targets with pauses; F_des = 0."""
+
+    name = "free"
+
+    def __init__(
+        self,
+        params: DeltaParams = DEFAULT_PARAMS,
+        speed: SpeedClass = "any",
+        amplitude_m: tuple[float, float] = (0.02, 0.10),
+        reach_time_s: tuple[float, float] = (0.3, 1.5),
+        pause_s: tuple[float, float] = (0.1, 0.6),
+    ) -> None:
+        super().__init__(params)
+        self.speed, self.amplitude_m, self.reach_time_s, self.pause_s = speed, amplitude_m, reach_time_s, pause_s
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        start = random_start(rng, self.params)
+        motion = reaching_motion(
+            rng, start, duration_s, self.params, self.amplitude_m, self.reach_time_s, self.pause_s, self.speed
+        )
+        return Episode(start, motion, FreeSpace())
+
+
+class HoldTask(Task):
+    """The operator holds the handle still at a random point: gravity compensation alone."""
+
+    name = "hold"
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        start = random_start(rng, self.params)
+        return Episode(start, hold_motion(rng, start, duration_s, self.params), FreeSpace())
+
+
+class WallTask(Task):
+    """A horizontal virtual wall (a floor, normal +Z) a little below the start; the operator
+    repeatedly reaches down into it by 5-20 mm (intending to go through, as one pushes on a
+    table) and back up above it."""
+
+    name = "wall"
+
+    def __init__(
+        self,
+        params: DeltaParams = DEFAULT_PARAMS,
+        stiffness_npm: float = 1500.0,
+        damping_nspm: float = 2.0,
+        depth_m: tuple[float, float] = (0.005, 0.02),
+        reach_time_s: tuple[float, float] = (0.4, 1.0),
+        pause_s: tuple[float, float] = (0.2, 0.6),
+    ) -> None:
+        super().__init__(params)
+        self.stiffness_npm, self.damping_nspm = stiffness_npm, damping_nspm
+        self.depth_m, self.reach_time_s, self.pause_s = depth_m, reach_time_s, pause_s
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        for _ in range(50):
+            start = random_start(rng, self.params)
+            wall_z = start[2] - rng.uniform(0.01, 0.03)
+            targets, reaches, pauses = [], [], []
+            t, here, down = 0.0, start, True
+            ok = True
+            while t < duration_s:
+                xy = here[:2] + rng.uniform(-0.01, 0.01, size=2)
+                z = wall_z - rng.uniform(*self.depth_m) if down else wall_z + rng.uniform(0.01, 0.02)
+                target = np.array([xy[0], xy[1], z])
+                if not usable_segments(here, target, self.params):
+                    ok = False
+                    break
+                targets.append(target)
+                reaches.append(rng.uniform(*self.reach_time_s))
+                pauses.append(rng.uniform(*self.pause_s))
+                t += reaches[-1] + pauses[-1]
+                here, down = target, not down
+            if ok:
+                motion = MinimumJerkPath.from_reaches(start, targets, reaches, pauses)
+                wall = VirtualWall([0.0, 0.0, wall_z], [0.0, 0.0, 1.0], self.stiffness_npm, self.damping_nspm)
+                return Episode(start, motion, wall)
+        raise MotionGenerationError("no usable wall episode found")
