@@ -20,3 +20,7 @@ __all__ = [
     "passive_angles",
 ]
 __version__ = "0.1.0"
+
+from delta_gym.registration import ENV_IDS, register_envs  # noqa: E402
+
+register_envs()

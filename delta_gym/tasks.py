@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from delta_gym.operator import (
-    DEFAULT_MARGIN_RAD,
     MinimumJerkPath,
     MotionGenerationError,
     SpeedClass,
@@ -29,6 +28,8 @@ from delta_gym.world import FreeSpace, VirtualEnvironment, VirtualWall
 WORKSPACE_CENTRE_M = np.array([0.22, 0.0, 0.0])
 #: Episodes start uniformly inside this ball around WORKSPACE_CENTRE_M (m).
 START_RADIUS_M = 0.05
+#: Margin from the joint limits that intended targets keep (rad): the hand overshoots a little.
+TARGET_MARGIN_RAD = np.deg2rad(8.0)
 
 
 @dataclass
@@ -40,13 +41,15 @@ class Episode:
     world: VirtualEnvironment
 
 
-def random_start(rng: np.random.Generator, params: DeltaParams = DEFAULT_PARAMS, radius_m: float = START_RADIUS_M) -> np.ndarray:
+def random_start(
+    rng: np.random.Generator, params: DeltaParams = DEFAULT_PARAMS, radius_m: float = START_RADIUS_M
+) -> np.ndarray:
     """A usable point drawn uniformly in the ball of ``radius_m`` around WORKSPACE_CENTRE_M."""
     for _ in range(100):
         d = rng.normal(size=(32, 3))
         d *= radius_m * rng.uniform(size=(32, 1)) ** (1 / 3) / np.linalg.norm(d, axis=1, keepdims=True)
         pts = WORKSPACE_CENTRE_M + d
-        ok = usable_positions(pts, params, margin_rad=2 * DEFAULT_MARGIN_RAD)
+        ok = usable_positions(pts, params, margin_rad=TARGET_MARGIN_RAD)
         if ok.any():
             return pts[int(np.argmax(ok))]
     raise MotionGenerationError("no usable start point found around the workspace centre")
@@ -83,7 +86,15 @@ class FreeSpaceTask(Task):
     def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
         start = random_start(rng, self.params)
         motion = reaching_motion(
-            rng, start, duration_s, self.params, self.amplitude_m, self.reach_time_s, self.pause_s, self.speed
+            rng,
+            start,
+            duration_s,
+            self.params,
+            self.amplitude_m,
+            self.reach_time_s,
+            self.pause_s,
+            self.speed,
+            margin_rad=TARGET_MARGIN_RAD,
         )
         return Episode(start, motion, FreeSpace())
 
@@ -129,7 +140,7 @@ class WallTask(Task):
                 xy = here[:2] + rng.uniform(-0.01, 0.01, size=2)
                 z = wall_z - rng.uniform(*self.depth_m) if down else wall_z + rng.uniform(0.01, 0.02)
                 target = np.array([xy[0], xy[1], z])
-                if not usable_segments(here, target, self.params):
+                if not usable_segments(here, target, self.params, TARGET_MARGIN_RAD):
                     ok = False
                     break
                 targets.append(target)
