@@ -8,7 +8,10 @@ To add a subcommand, write ``def cmd_name(args) -> int`` (import heavy modules i
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
+import contextlib
+import os
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 DEFAULT_OUT_ROOT = Path("out")
@@ -21,6 +24,24 @@ def _out_dir(args: argparse.Namespace) -> Path:
 
 def _add_out(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<subcommand>)")
+
+
+@contextlib.contextmanager
+def c_stdout_to_stderr(active: bool = True) -> Iterator[None]:
+    """Send everything written to file descriptor 1 (also by C code: PyBullet prints its URDF
+    warnings there) to stderr while active, so that ``--json -`` leaves clean JSON on stdout."""
+    if not active:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 # --- workspace -----------------------------------------------------------------------------------
@@ -146,8 +167,155 @@ def add_bench_model(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_bench_model)
 
 
+# --- urdf ----------------------------------------------------------------------------------------
+
+#: DeltaParams fields that ``delta-gym urdf`` lets a user override (flag = field name with dashes).
+URDF_OVERRIDES: tuple[tuple[str, str], ...] = (
+    ("disk_radius_m", "half disk (capstan drum) radius R = |AB|, m"),
+    ("base_radius_m", "disk pivot radius a = |OA|, m"),
+    ("bar_length_m", "parallel bar length l, m"),
+    ("platform_radius_m", "platform radius b = |CP|, m"),
+    ("parallelogram_width_m", "short link length (parallelogram width), m"),
+    ("disk_mass_kg", "half disk mass, kg"),
+    ("long_link_mass_kg", "mass of one long bar, kg"),
+    ("short_link_mass_kg", "mass of one short link, kg"),
+    ("platform_mass_kg", "moving platform + handle mass, kg"),
+    ("disk_centroid_m", "half disk centroid distance r from its pivot, m (default 4R/(3 pi))"),
+)
+
+
+def cmd_urdf(args: argparse.Namespace) -> int:
+    """Write delta.urdf and delta_closures.json for the default (or overridden) geometry."""
+    from rich.console import Console
+
+    from delta_gym.description import write_description
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.params import DEFAULT_PARAMS
+
+    changes = {name: getattr(args, name) for name, _ in URDF_OVERRIDES if getattr(args, name) is not None}
+    console = Console()
+    try:
+        params = DEFAULT_PARAMS.replace(**changes)
+    except DeltaInputError as exc:
+        Console(stderr=True).print(f"[red]error:[/] {exc}")
+        return 2
+    files = write_description(_out_dir(args), params)
+    if changes:
+        console.print("overrides: " + ", ".join(f"{k} = {v:g}" for k, v in changes.items()))
+    for path in files:
+        console.print(f"wrote {path}")
+    return 0
+
+
+def add_urdf(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("urdf", help="write the device's URDF and loop-closure file (optionally modified geometry)")
+    _add_out(p)
+    for name, help_text in URDF_OVERRIDES:
+        p.add_argument("--" + name.replace("_", "-"), dest=name, type=float, default=None, metavar="X", help=help_text)
+    p.set_defaults(func=cmd_urdf)
+
+
+# --- validate ------------------------------------------------------------------------------------
+
+
+def validation_table(result: dict):
+    """A rich Table of the figures of ``delta_gym.validate.run_validation``."""
+    from rich.table import Table
+
+    c, s, w = result["closure"], result["statics"], result["workspace_gap_nm"]
+    table = Table(title="PyBullet device against the analytic model (friction-free drive)")
+    table.add_column("check")
+    table.add_column("value", justify="right")
+    table.add_row(
+        f"loop closure in fast motion ({c['duration_s']:g} s)",
+        f"max {1e3 * c['max_closure_error_m']:.4f} mm, median {1e3 * c['median_closure_error_m']:.4f} mm",
+    )
+    table.add_row("  max handle speed", f"{c['max_handle_speed_mps']:.2f} m/s")
+    table.add_row(
+        f"static holding vs gravity_torque_truth ({s['n_poses']} poses)",
+        f"max {1e3 * s['max_error_nm']:.4f} mN m, median {1e3 * s['median_error_nm']:.4f} mN m",
+    )
+    table.add_row("  paper compensator vs truth at those poses", f"max {1e3 * s['max_truth_vs_analytic_nm']:.2f} mN m")
+    for force, per_joint in result["paper_max_diff_per_joint_nm"].items():
+        fig = {"0": 7, "3": 8, "5": 9}.get(force)
+        label = f"Fig. {fig}" if fig else "analytic vs simulated"
+        table.add_row(
+            f"{label}, F = {force} N: largest |analytic - simulated|",
+            " / ".join(f"{1e3 * v:.2f}" for v in per_joint) + " mN m (joints 1/2/3)",
+        )
+    table.add_row(
+        "workspace gap: compensator - truth (model)",
+        f"max {1e3 * w['model_max_abs']:.2f} mN m, median {1e3 * w['model_median_abs']:.2f} mN m",
+    )
+    table.add_row("workspace gap: compensator - simulated holding", f"max {1e3 * w['sim_max_abs']:.2f} mN m")
+    return table
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    """Run delta_gym.validate.run_validation, print its figures, write its files."""
+    import json
+
+    from rich.console import Console
+
+    from delta_gym.validate import run_validation
+
+    to_stdout = args.json == "-"
+    console = Console(stderr=to_stdout)
+    with c_stdout_to_stderr(to_stdout):
+        result = run_validation(_out_dir(args), quick=args.quick, progress=not args.no_progress)
+    console.print(validation_table(result))
+    for path in result["files"]:
+        console.print(f"wrote {path}")
+    console.print(f"wrote {_out_dir(args) / 'validation.json'}")
+    if args.json is not None:
+        text = json.dumps(result, indent=2)
+        if to_stdout:
+            sys.stdout.write(text + "\n")
+        else:
+            path = Path(args.json)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text + "\n")
+            console.print(f"wrote {path}")
+    return 0
+
+
+def add_validate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("validate", help="validate the PyBullet device against the analytic model (Figs. 7-9 etc.)")
+    _add_out(p)
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
+    p.add_argument("--quick", action="store_true", help="small sizes: a smoke run (about 10 s)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=cmd_validate)
+
+
+# --- bench-sim -----------------------------------------------------------------------------------
+
+
+def cmd_bench_sim(args: argparse.Namespace) -> int:
+    """Speed of the PyBullet device and the solver's accuracy-versus-speed trade-off."""
+    from delta_gym.bench_sim import main as bench_main
+
+    bench_main(quick=args.quick, json_path=args.json, progress=not args.no_progress)
+    return 0
+
+
+def add_bench_sim(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench-sim", help="benchmark the PyBullet device (steps/s, solver trade-off)")
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
+    p.add_argument("--quick", action="store_true", help="small sizes: a smoke run, numbers not representative")
+    p.add_argument("--no-progress", action="store_true", help="do not print the sweep's progress")
+    p.set_defaults(func=cmd_bench_sim)
+
+
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
-SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_paper, add_workspace, add_bench_model]
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    add_paper,
+    add_workspace,
+    add_bench_model,
+    add_urdf,
+    add_validate,
+    add_bench_sim,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:

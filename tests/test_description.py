@@ -1,0 +1,216 @@
+"""The device description: committed URDF and closures, Table 2 masses, tree kinematics, packaging."""
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from delta_gym.description import (
+    CLOSURES_NAME,
+    SLIDER_MASS_KG,
+    URDF_NAME,
+    build_mechanism,
+    closures_json,
+    gravity_torque_truth,
+    joint_positions,
+    link_frames,
+    packaged_description,
+    urdf_text,
+    write_description,
+)
+from delta_gym.drive import DriveParams
+from delta_gym.kinematics import forward_kinematics
+from delta_gym.params import DEFAULT_PARAMS
+from delta_gym.sim import DeltaSim
+from delta_gym.validate import random_workspace_poses
+
+REPO = Path(__file__).resolve().parents[1]
+TABLE2 = {"disk": 0.255, "long": 0.0338, "short": 0.0085, "platform": 0.7688}
+
+
+def _urdf_masses(text: str) -> dict[str, float]:
+    root = ET.fromstring(text)
+    out = {}
+    for link in root.iter("link"):
+        mass = link.find("inertial/mass")
+        out[link.get("name")] = 0.0 if mass is None else float(mass.get("value"))
+    return out
+
+
+def _urdf_coms(text: str) -> dict[str, np.ndarray]:
+    root = ET.fromstring(text)
+    return {
+        link.get("name"): np.array([float(v) for v in link.find("inertial/origin").get("xyz").split()])
+        for link in root.iter("link")
+        if link.find("inertial") is not None
+    }
+
+
+def test_committed_files_are_the_generated_defaults():
+    assert (REPO / "urdf" / URDF_NAME).read_text() == urdf_text()
+    assert (REPO / "urdf" / CLOSURES_NAME).read_text() == closures_json()
+
+
+def test_write_description_writes_the_generated_files(tmp_path):
+    urdf, clos = write_description(tmp_path)
+    assert urdf.read_text() == urdf_text() and clos.read_text() == closures_json()
+
+
+def test_urdf_masses_match_table_2():
+    masses = _urdf_masses((REPO / "urdf" / URDF_NAME).read_text())
+    for i in (1, 2, 3):
+        assert masses[f"disk_{i}"] == pytest.approx(TABLE2["disk"], abs=1e-12)
+        assert masses[f"longa_{i}"] == masses[f"longb_{i}"] == pytest.approx(TABLE2["long"], abs=1e-12)
+        assert masses[f"upper_{i}"] == masses[f"lower_{i}"] == pytest.approx(TABLE2["short"], abs=1e-12)
+    assert masses["platform"] == pytest.approx(TABLE2["platform"], abs=1e-12)
+    assert masses["base"] == 0.0
+    sliders = {"slider_x", "slider_y"}
+    assert all(masses[s] == pytest.approx(SLIDER_MASS_KG) for s in sliders)
+    device = sum(m for name, m in masses.items() if name not in sliders)
+    expected = 3 * (TABLE2["disk"] + 2 * TABLE2["long"] + 2 * TABLE2["short"]) + TABLE2["platform"]
+    assert device == pytest.approx(expected, abs=1e-12)
+    assert device == pytest.approx(DEFAULT_PARAMS.total_mass_kg, abs=1e-12)
+    assert len(masses) == 19  # base + 18 moving links
+
+
+def test_disk_centroid_at_4r_over_3pi():
+    coms = _urdf_coms((REPO / "urdf" / URDF_NAME).read_text())
+    r = 4 * DEFAULT_PARAMS.disk_radius_m / (3 * math.pi)
+    assert r == pytest.approx(0.0509, abs=1e-4)
+    for i in (1, 2, 3):
+        assert np.linalg.norm(coms[f"disk_{i}"]) == pytest.approx(r, abs=1e-9)
+        # perpendicular to AB (the link's z axis), on the disk's plane (y = 0): E = A + [-r, 0, 0]
+        assert np.allclose(coms[f"disk_{i}"], [-r, 0.0, 0.0], atol=1e-9)
+        # uniform bars have their COM at the middle
+        assert np.allclose(coms[f"longa_{i}"], [0, 0, DEFAULT_PARAMS.bar_length_m / 2], atol=1e-12)
+
+
+def test_generic_truth_equals_closed_form_of_the_sim():
+    poses = np.vstack([np.zeros(3), np.deg2rad([10.0, 10.0, 10.0]), random_workspace_poses(40, seed=5)])
+    sim = DeltaSim(drive=DriveParams().ideal())
+    try:
+        closed = np.array([sim.gravity_torque_truth(a) for a in poses])
+    finally:
+        sim.close()
+    generic = gravity_torque_truth(poses)
+    assert generic.shape == (len(poses), 3)
+    assert np.abs(generic - closed).max() < 1e-8
+    assert np.abs(generic).max() > 0.1  # not trivially zero
+
+
+def test_link_frames_platform_and_closures():
+    rng = np.random.default_rng(3)
+    poses = np.vstack([np.zeros(3), random_workspace_poses(30, seed=int(rng.integers(1000)))])
+    links, joints, closures = build_mechanism()
+    frames = link_frames(poses)
+    pos, rot = frames["platform"]
+    assert np.abs(pos - forward_kinematics(poses)).max() < 1e-12
+    assert np.abs(rot - np.eye(3)).max() < 1e-12  # the platform only translates
+    inboard = {j.child: j.name for j in joints}
+    q = joint_positions(poses)
+    n_point = n_gear = 0
+    for c in closures:
+        if c.kind == "point":
+            pa = frames[c.link_a][0] + np.einsum("nij,j->ni", frames[c.link_a][1], np.asarray(c.point_a_m))
+            pb = frames[c.link_b][0] + np.einsum("nij,j->ni", frames[c.link_b][1], np.asarray(c.point_b_m))
+            assert np.abs(pa - pb).max() < 1e-12, c.name
+            n_point += 1
+        else:
+            qa, qb = q[inboard[c.link_a]], q[inboard[c.link_b]]
+            assert np.abs(qa + c.ratio * qb).max() < 1e-12, c.name
+            n_gear += 1
+    assert (n_point, n_gear) == (3, 6)
+    # The gears do close each parallelogram: the free end of bar b meets the far end of the lower link.
+    w, l = DEFAULT_PARAMS.parallelogram_width_m, DEFAULT_PARAMS.bar_length_m
+    for i in (1, 2, 3):
+        end_b = frames[f"longb_{i}"][0] + np.einsum("nij,j->ni", frames[f"longb_{i}"][1], np.array([0, 0, l]))
+        far_lower = frames[f"lower_{i}"][0] + np.einsum("nij,j->ni", frames[f"lower_{i}"][1], np.array([0, w, 0]))
+        assert np.abs(end_b - far_lower).max() < 1e-12
+
+
+def test_packaged_description_is_the_committed_file():
+    path, closures = packaged_description()
+    assert path.read_text() == urdf_text()
+    assert len(closures) == 9
+
+
+def test_installed_wheel_finds_its_urdf(tmp_path):
+    """Build a wheel from a copy of the sources, install it into a fresh venv, import from elsewhere."""
+    src = tmp_path / "src"
+    src.mkdir()
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(REPO / name, src / name)
+    for name in ("delta_gym", "urdf"):
+        shutil.copytree(REPO / name, src / name, ignore=ignore)
+    dist = tmp_path / "dist"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH",)} | {"PIP_NO_INDEX": "1"}
+    run = dict(check=True, capture_output=True, text=True, env=env, timeout=120)
+    try:
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "build",
+                "--wheel",
+                "--no-isolation",
+                "--skip-dependency-check",
+                "--outdir",
+                str(dist),
+                str(src),
+            ],
+            **run,
+        )
+    except subprocess.CalledProcessError as exc:
+        pytest.fail(f"wheel build failed:\n{exc.stdout}\n{exc.stderr}")
+    (wheel,) = dist.glob("delta_gym-*.whl")
+    import zipfile
+
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "delta_gym/urdf/delta.urdf" in names and "delta_gym/urdf/delta_closures.json" in names
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], **run)
+    py = venv / "bin" / "python"
+    site = Path(
+        subprocess.run(
+            [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], **run
+        ).stdout.strip()
+    )
+    # /work/venv-style test environments are not system site-packages: expose their packages (numpy,
+    # pybullet, ...) to the fresh venv as a plain path entry. Their .pth files (among them the editable
+    # install of this repo) are not processed from there, so delta_gym must come from the wheel.
+    (site / "outer_env.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", str(wheel)], **run)
+
+    snippet = textwrap.dedent(
+        """
+        import sys
+        from pathlib import Path
+        import delta_gym
+        from delta_gym.description import packaged_description
+        from delta_gym.sim import DeltaSim
+        site = Path(sys.argv[1]).resolve()
+        assert site in Path(delta_gym.__file__).resolve().parents, delta_gym.__file__
+        path, closures = packaged_description()
+        assert site in path.resolve().parents and path.is_file(), path
+        assert len(closures) == 9
+        sim = DeltaSim()
+        sim.step([0.0, 0.0, 0.0])
+        assert sim.closure_error_m() < 1e-4
+        sim.close()
+        print("OK", path)
+        """
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = subprocess.run([str(py), "-c", snippet, str(site)], cwd=elsewhere, **run)
+    assert "OK" in out.stdout
