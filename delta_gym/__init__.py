@@ -7,6 +7,7 @@ from delta_gym.statics import GravityCompensator, LumpedMasses
 
 __all__ = [
     "DEFAULT_PARAMS",
+    "ENV_IDS",
     "DeltaInputError",
     "DeltaParams",
     "GravityCompensator",

@@ -307,14 +307,143 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_bench_sim)
 
 
+# --- calibrate -----------------------------------------------------------------------------------
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """Record static holding data on the simulated device and identify the lumped masses."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from delta_gym.calibration import calibrate, write_calibration
+
+    with c_stdout_to_stderr(False):
+        result = calibrate(n_poses=args.poses, seed=args.seed, progress=not args.no_progress)
+    path = write_calibration(
+        result, Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json"
+    )
+    rms = 1e3 * result.residual_rms_nm
+    table = Table(title=f"Lumped masses from {result.n_poses} holding poses (residual {rms:.1f} mN m RMS)")
+    for col in ("parameter", "paper (2/3-1/3)", "calibrated", "exact split"):
+        table.add_column(col, justify="right")
+    for field, label in (
+        ("disk_moment_kgm", "m_disk r (kg m)"),
+        ("upper_mass_kg", "mass at B_i (kg)"),
+        ("lower_mass_kg", "mass at P (kg)"),
+    ):
+        table.add_row(
+            label, *(f"{getattr(m, field):.5f}" for m in (result.paper_masses, result.masses, result.exact_masses))
+        )
+    Console().print(table)
+    Console().print(f"wrote {path} (use it with compensator='calibrated', calibration='{path}')")
+    return 0
+
+
+def add_calibrate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("calibrate", help="identify the compensator's lumped masses from simulated holding data")
+    p.add_argument(
+        "--out", metavar="FILE", default=None, help="calibration JSON (default out/calibrate/calibration.json)"
+    )
+    p.add_argument("--poses", type=int, default=40, help="number of holding poses")
+    p.add_argument("--seed", type=int, default=777)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_calibrate)
+
+
+# --- bench ---------------------------------------------------------------------------------------
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """The compensation-quality benchmark over every controller."""
+    from delta_gym.benchmark import BenchConfig, run_benchmark
+
+    cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
+    out = _out_dir(args)
+    with c_stdout_to_stderr(False):
+        run_benchmark(out, cfg, policy=args.policy, calibration=args.calibration, progress=not args.no_progress)
+    print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark_bars.png, benchmark_timeseries.png")
+    return 0
+
+
+def add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="compensation-quality benchmark: none, analytic, calibrated, exact, residual")
+    _add_out(p)
+    p.add_argument("--policy", default=None, help="residual policy zip (default: the shipped one)")
+    p.add_argument("--calibration", default=None, help="calibration JSON (default: the shipped one)")
+    p.add_argument("--episodes", type=int, default=4, help="held-out episodes per speed class")
+    p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_bench)
+
+
+# --- bench-env -----------------------------------------------------------------------------------
+
+
+def cmd_bench_env(args: argparse.Namespace) -> int:
+    """Control steps per second of each env and its overhead against the bare simulation."""
+    from delta_gym.bench_env import main as bench_main
+
+    bench_main(steps=args.steps, json_path=args.json)
+    return 0
+
+
+def add_bench_env(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench-env", help="benchmark the Gymnasium envs (steps/s, overhead over the simulation)")
+    p.add_argument("--steps", type=int, default=400, help="control steps per repeat")
+    p.add_argument("--json", metavar="FILE", default=None)
+    p.set_defaults(func=cmd_bench_env)
+
+
+# --- record --------------------------------------------------------------------------------------
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    """Render one episode (tiny renderer, no display needed) to an animated GIF."""
+    import gymnasium as gym
+    import numpy as np
+    from PIL import Image
+
+    import delta_gym  # noqa: F401
+
+    env = gym.make(f"delta_gym:{args.env}", render_mode="rgb_array")
+    env.reset(seed=args.seed)
+    frames = []
+    for k in range(args.steps):
+        _, _, term, trunc, _ = env.step(np.zeros(3, dtype=np.float32))
+        if k % args.every == 0:
+            frames.append(Image.fromarray(env.render()))
+        if term or trunc:
+            break
+    env.close()
+    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(1000 * args.every / 100), loop=0)
+    print(f"wrote {out} ({len(frames)} frames)")
+    return 0
+
+
+def add_record(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("record", help="record an episode of an env as a GIF")
+    p.add_argument("--env", default="DeltaHapticWall-v0")
+    p.add_argument("--out", default=None, help="GIF path (default out/record/<env>.gif)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--steps", type=int, default=300, help="control steps")
+    p.add_argument("--every", type=int, default=3, help="keep every n-th frame")
+    p.set_defaults(func=cmd_record)
+
+
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    add_bench,
     add_paper,
     add_workspace,
     add_bench_model,
     add_urdf,
     add_validate,
     add_bench_sim,
+    add_calibrate,
+    add_bench_env,
+    add_record,
 ]
 
 

@@ -99,6 +99,7 @@ class DeltaHapticEnv(gym.Env):
         residual_limit_nm: torque of a full-scale action (N m at each disk).
         randomize: draw masses, friction and drive parameters per episode (RANDOMIZATION).
         force_sensor: add the measured hand force to the observation.
+        operator: False releases the handle (no hand force): for drift measurements.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
@@ -116,6 +117,7 @@ class DeltaHapticEnv(gym.Env):
         failure_penalty: float = 10.0,
         randomize: bool = False,
         force_sensor: bool = False,
+        operator: bool = True,
         velocity_cutoff_hz: float = 50.0,
         accel_cutoff_hz: float = 20.0,
         params: DeltaParams = DEFAULT_PARAMS,
@@ -147,6 +149,7 @@ class DeltaHapticEnv(gym.Env):
         self.failure_penalty = float(failure_penalty)
         self.randomize = bool(randomize)
         self.force_sensor = bool(force_sensor)
+        self.operator = bool(operator)
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.task = task if isinstance(task, Task) else TASKS[task](params, **(task_kwargs or {}))
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
@@ -250,6 +253,8 @@ class DeltaHapticEnv(gym.Env):
         residual = self.residual_limit_nm * a
         sim, hand, dt = self.sim, self.hand, self.dt_s
         err_sq = 0.0
+        contact_sq = 0.0
+        contact_steps = 0
         peak = 0.0
         saturated = False
         failure = None
@@ -257,14 +262,18 @@ class DeltaHapticEnv(gym.Env):
         try:
             for _ in range(self.n_substeps):
                 tau = self._tau_base + residual
-                f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps)
-                sim.apply_handle_force(f_hand)
+                f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps) if self.operator else np.zeros(3)
+                if self.operator:
+                    sim.apply_handle_force(f_hand)
                 sim.step_fast(tau)
                 saturated |= bool(sim._saturated.any())
                 f_felt = -f_hand
                 e = f_felt - self._f_des
                 e2 = float(e @ e)
                 err_sq += e2
+                if self._world_active and self._f_des.any():
+                    contact_sq += e2
+                    contact_steps += 1
                 peak = max(peak, e2)
                 self._hand_force = f_hand
                 self._sense()
@@ -294,6 +303,8 @@ class DeltaHapticEnv(gym.Env):
             "handle_vel_mps": sim.handle_vel_mps.copy(),
             "intended_pos_m": hand.intended[0],
             "in_contact": bool(self._world_active and self._world.in_contact(self._pos_est)),
+            "contact_error_sq_sum": contact_sq,
+            "contact_steps": contact_steps,
             "time_s": sim.time_s,
         }
         if failure is not None:

@@ -153,3 +153,16 @@ class WallTask(Task):
                 wall = VirtualWall([0.0, 0.0, wall_z], [0.0, 0.0, 1.0], self.stiffness_npm, self.damping_nspm)
                 return Episode(start, motion, wall)
         raise MotionGenerationError("no usable wall episode found")
+
+
+class FixedPointTask(Task):
+    """The operator holds one given point (benchmark grids): no randomness."""
+
+    name = "fixed"
+
+    def __init__(self, point_m, params: DeltaParams = DEFAULT_PARAMS) -> None:
+        super().__init__(params)
+        self.point_m = np.asarray(point_m, dtype=float)
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        return Episode(self.point_m.copy(), MinimumJerkPath.hold(self.point_m, duration_s), FreeSpace())

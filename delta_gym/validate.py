@@ -38,10 +38,24 @@ def holding_torque(
     mean command over the last ``average_s`` is the holding torque. With friction on, the result is
     only defined within the friction band: compare with friction off.
     """
+    return holding_torque_from(sim, alpha, alpha, handle_force_n, settle_s, average_s, feed_forward=True)
+
+
+def holding_torque_from(
+    sim: DeltaSim,
+    alpha: ArrayLike,
+    start_alpha: ArrayLike,
+    handle_force_n: ArrayLike | None = None,
+    settle_s: float = 0.6,
+    average_s: float = 0.2,
+    feed_forward: bool = False,
+) -> np.ndarray:
+    """As ``holding_torque``, starting at rest at ``start_alpha`` and moving to ``alpha``; without
+    ``feed_forward`` the PID knows nothing of gravity (what a user calibrating a device can do)."""
     alpha = np.asarray(alpha, dtype=float)
     force = np.zeros(3) if handle_force_n is None else np.asarray(handle_force_n, dtype=float)
-    sim.reset(alpha)
-    feed = sim.gravity_torque_truth(alpha) + jacobian(alpha, sim.params).T @ force
+    sim.reset(np.asarray(start_alpha, dtype=float))
+    feed = sim.gravity_torque_truth(alpha) + jacobian(alpha, sim.params).T @ force if feed_forward else np.zeros(3)
     integral = np.zeros(3)
     n_settle, n_avg = round(settle_s / sim.dt_s), round(average_s / sim.dt_s)
     total = np.zeros(3)

@@ -1,0 +1,301 @@
+"""Compensation-quality benchmark: every controller on the same held-out operator motions.
+
+Metrics (per controller; SI units, forces in N):
+
+- ``static_force_mean_n`` / ``static_force_max_n``: the force a stiff hand must apply to hold the
+  handle still, over a grid of the workspace, on the friction-free device (with friction the held
+  force is anywhere inside the friction band, so it would measure the friction, not the model);
+- ``torque_error_mean_mnm`` / ``_max_mnm``: |commanded torque - exact gravity torque| at the same grid
+  points (mN m);
+- ``free_rms_n`` / ``free_peak_n`` for slow and for fast reaches: the force the operator feels in free
+  space (the nominal device, friction on); ``apparent_mass_kg``: slope of a least-squares fit of the
+  felt force against the handle's acceleration;
+- ``drift_mmps``: mean speed of the released handle over 1 s from rest (friction on);
+- ``wall_rms_n``: RMS of felt force minus F_des while in contact with the virtual wall.
+
+Held-out seeds start at BENCH_SEED_BASE; training uses seeds below 100,000.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from delta_gym.controllers import Controller, ResidualPolicyController, StaticController
+from delta_gym.drive import DriveParams
+from delta_gym.env import DeltaHapticEnv
+from delta_gym.operator import ArmParams
+from delta_gym.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, WallTask
+
+BENCH_SEED_BASE = 1_000_000
+#: A stiff, well-damped hand that holds the handle still for the static measurements.
+STIFF_HAND = ArmParams(
+    mass_kg=0.554, damping_nspm=80.0, stiffness_npm=3000.0, grip_stiffness_npm=3000.0, grip_damping_nspm=40.0
+)
+
+
+@dataclass
+class BenchConfig:
+    episodes: int = 4  # per speed class
+    wall_episodes: int = 3
+    grid_per_axis: int = 3
+    grid_half_width_m: float = 0.04
+    drift_points: int = 8
+    episode_s: float = 4.0
+    seed_base: int = BENCH_SEED_BASE
+
+    @classmethod
+    def quick(cls) -> BenchConfig:
+        return cls(episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=2, episode_s=1.0)
+
+
+def grid_points(cfg: BenchConfig) -> np.ndarray:
+    """The static grid: a cube of grid_per_axis^3 points around the workspace centre (m)."""
+    s = np.linspace(-cfg.grid_half_width_m, cfg.grid_half_width_m, cfg.grid_per_axis)
+    g = np.stack(np.meshgrid(s, s, s, indexing="ij"), -1).reshape(-1, 3)
+    return WORKSPACE_CENTRE_M + g
+
+
+def run_episode(
+    env: DeltaHapticEnv, controller: Controller, seed: int, steps: int | None = None
+) -> dict[str, np.ndarray]:
+    """Roll out one episode; returns per-control-step arrays of the info entries the metrics use."""
+    obs, _ = env.reset(seed=seed)
+    controller.reset()
+    n = steps or int(round(env.episode_s * env.control_hz))
+    keys = (
+        "force_error_rms_n",
+        "force_error_peak_n",
+        "felt_force_n",
+        "f_des_n",
+        "handle_pos_m",
+        "handle_vel_mps",
+        "total_torque_nm",
+        "contact_error_sq_sum",
+        "contact_steps",
+        "time_s",
+    )
+    out: dict[str, list] = {k: [] for k in keys}
+    failed = None
+    for _ in range(n):
+        obs, _, term, trunc, info = env.step(controller.act(obs))
+        for k in keys:
+            out[k].append(info[k])
+        if term:
+            failed = info.get("failure")
+            break
+    res = {k: np.asarray(v, dtype=float) for k, v in out.items()}
+    res["failed"] = failed  # type: ignore[assignment]
+    return res
+
+
+def _free_metrics(rollouts: list[dict]) -> dict[str, float]:
+    rms = np.concatenate([r["force_error_rms_n"] for r in rollouts])
+    peak = max(float(r["force_error_peak_n"].max()) for r in rollouts)
+    forces, accs = [], []
+    for r in rollouts:
+        v, t = r["handle_vel_mps"], r["time_s"]
+        if len(v) < 3:
+            continue
+        a = (v[2:] - v[:-2]) / (t[2:] - t[:-2])[:, None]
+        forces.append(r["felt_force_n"][1:-1])
+        accs.append(a)
+    f, a = np.concatenate(forces).ravel(), np.concatenate(accs).ravel()
+    a_c, f_c = a - a.mean(), f - f.mean()
+    mass = float(a_c @ f_c / (a_c @ a_c)) if a_c @ a_c > 0 else float("nan")
+    return {
+        "rms_n": float(np.sqrt(np.mean(rms**2))),
+        "peak_n": peak,
+        "apparent_mass_kg": mass,
+        "failures": sum(r["failed"] is not None for r in rollouts),
+    }
+
+
+def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: str | None = None) -> dict:
+    """All metrics for one controller (see the module docstring)."""
+    comp = controller.compensator
+    out: dict = {"controller": controller.name, "compensator": comp}
+    # Static grid on the friction-free device, held by a stiff hand.
+    env = DeltaHapticEnv(
+        task=FixedPointTask(WORKSPACE_CENTRE_M),
+        compensator=comp,
+        drive=DriveParams().ideal(),
+        arm=STIFF_HAND,
+        episode_s=0.6,
+        calibration=calibration,
+    )
+    forces, terr = [], []
+    for p in grid_points(cfg):
+        env.task = FixedPointTask(p)
+        r = run_episode(env, controller, seed=cfg.seed_base)
+        tail = slice(-20, None)
+        forces.append(np.linalg.norm(r["felt_force_n"][tail].mean(axis=0)))
+        alpha = env.sim.alpha_rad
+        terr.append(np.abs(r["total_torque_nm"][tail].mean(axis=0) - env.sim.gravity_torque_truth(alpha)).max())
+    env.close()
+    out["static_force_mean_n"] = float(np.mean(forces))
+    out["static_force_max_n"] = float(np.max(forces))
+    out["torque_error_mean_mnm"] = 1e3 * float(np.mean(terr))
+    out["torque_error_max_mnm"] = 1e3 * float(np.max(terr))
+    # Free space, slow and fast reaches, nominal device.
+    series = None
+    for speed in ("slow", "fast"):
+        env = DeltaHapticEnv(
+            task=FreeSpaceTask(speed=speed), compensator=comp, episode_s=cfg.episode_s, calibration=calibration
+        )
+        rolls = [run_episode(env, controller, cfg.seed_base + k) for k in range(cfg.episodes)]
+        env.close()
+        for k, v in _free_metrics(rolls).items():
+            out[f"free_{speed}_{k}"] = v
+        if speed == "fast":
+            series = {"time_s": rolls[0]["time_s"].tolist(), "felt_force_n": rolls[0]["felt_force_n"].tolist()}
+    # Drift of the released handle from rest.
+    env = DeltaHapticEnv(
+        task=FixedPointTask(WORKSPACE_CENTRE_M),
+        compensator=comp,
+        operator=False,
+        episode_s=1.0,
+        calibration=calibration,
+    )
+    drifts = []
+    for p in grid_points(cfg)[:: max(1, len(grid_points(cfg)) // cfg.drift_points)][: cfg.drift_points]:
+        env.task = FixedPointTask(p)
+        r = run_episode(env, controller, seed=cfg.seed_base)
+        drifts.append(1e3 * np.linalg.norm(r["handle_pos_m"][-1] - p) / max(r["time_s"][-1], 1e-9))
+    env.close()
+    out["drift_mmps"] = float(np.mean(drifts))
+    # Virtual wall.
+    env = DeltaHapticEnv(task=WallTask(), compensator=comp, episode_s=cfg.episode_s, calibration=calibration)
+    sq = steps = 0.0
+    for k in range(cfg.wall_episodes):
+        r = run_episode(env, controller, cfg.seed_base + 500 + k)
+        sq += r["contact_error_sq_sum"].sum()
+        steps += r["contact_steps"].sum()
+    env.close()
+    out["wall_rms_n"] = float(math.sqrt(sq / steps)) if steps else float("nan")
+    out["series"] = series
+    return out
+
+
+def default_controllers(policy: str | Path | None = None) -> list[Controller]:
+    """none, analytic, calibrated, exact-statics and, if a policy is given or shipped, analytic+residual."""
+    ctrls: list[Controller] = [
+        StaticController(c, name)
+        for c, name in (
+            ("none", "none"),
+            ("analytic", "analytic"),
+            ("calibrated", "calibrated"),
+            ("exact", "exact-statics"),
+        )
+    ]
+    path = Path(policy) if policy else shipped_policy()
+    if path is not None and path.exists():
+        meta = path.with_name(path.stem + ".json")
+        comp = json.loads(meta.read_text()).get("compensator", "analytic") if meta.exists() else "analytic"
+        ctrls.append(ResidualPolicyController.load(path, comp, f"{comp}+residual"))
+    return ctrls
+
+
+def shipped_policy() -> Path | None:
+    from importlib import resources
+
+    p = Path(str(resources.files("delta_gym") / "policies" / "residual_sac.zip"))
+    return p if p.exists() else None
+
+
+TABLE_COLUMNS = [
+    ("static_force_mean_n", "static F mean N"),
+    ("static_force_max_n", "static F max N"),
+    ("torque_error_mean_mnm", "torque err mean mNm"),
+    ("free_slow_rms_n", "slow RMS N"),
+    ("free_slow_peak_n", "slow peak N"),
+    ("free_fast_rms_n", "fast RMS N"),
+    ("free_fast_peak_n", "fast peak N"),
+    ("free_fast_apparent_mass_kg", "app. mass kg"),
+    ("drift_mmps", "drift mm/s"),
+    ("wall_rms_n", "wall RMS N"),
+]
+
+
+def run_benchmark(
+    out_dir: str | Path,
+    cfg: BenchConfig | None = None,
+    policy: str | Path | None = None,
+    calibration: str | None = None,
+    progress: bool = True,
+) -> list[dict]:
+    """Evaluate every default controller, print the table, write JSON, CSV and plots."""
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    cfg = cfg or BenchConfig()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ctrls = default_controllers(policy)
+    results = []
+    with Progress(disable=not progress, transient=True) as bar:
+        task = bar.add_task("benchmark", total=len(ctrls))
+        for c in ctrls:
+            bar.update(task, description=f"benchmark: {c.name}")
+            results.append(evaluate_controller(c, cfg, calibration))
+            bar.advance(task)
+    table = Table(
+        title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
+    )
+    table.add_column("controller")
+    for _, label in TABLE_COLUMNS:
+        table.add_column(label, justify="right")
+    for r in results:
+        table.add_row(
+            r["controller"],
+            *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in TABLE_COLUMNS],
+        )
+    Console().print(table)
+    (out / "benchmark.json").write_text(json.dumps({"config": cfg.__dict__, "results": results}, indent=2))
+    with (out / "benchmark.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        keys = [k for k in results[0] if k != "series"]
+        w.writerow(keys)
+        for r in results:
+            w.writerow([r[k] for k in keys])
+    plot_benchmark(results, out)
+    return results
+
+
+def plot_benchmark(results: list[dict], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["controller"] for r in results]
+    fig, axes = plt.subplots(2, 5, figsize=(16, 6))
+    for ax, (key, label) in zip(axes.ravel(), TABLE_COLUMNS, strict=True):
+        vals = [r[key] for r in results]
+        ax.bar(range(len(vals)), vals, color=[f"C{i}" for i in range(len(vals))])
+        ax.set_xticks(range(len(vals)), names, rotation=45, ha="right", fontsize=7)
+        ax.set_title(label, fontsize=9)
+        if key.startswith("free") or key.startswith("static") or key.startswith("wall"):
+            ax.set_yscale("log")
+    fig.tight_layout()
+    fig.savefig(out / "benchmark_bars.png", dpi=100)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for r in results:
+        s = r["series"]
+        if s and r["controller"] != "none":
+            f = np.linalg.norm(np.asarray(s["felt_force_n"]), axis=1)
+            ax.plot(s["time_s"], f, label=r["controller"], lw=1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("|felt force| (N)")
+    ax.set_title("Felt force during one held-out fast reaching motion")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "benchmark_timeseries.png", dpi=100)
+    plt.close(fig)

@@ -1,0 +1,28 @@
+# SAC hyperparameters per environment (the rl-baselines3-zoo layout). Residual practice: the actor's
+# mean layer starts at zero (training starts exactly at the analytic baseline), observations are
+# normalised (VecNormalize, statistics saved beside the policy), actions are in [-1, 1] and scaled by
+# the env's residual_limit_nm.
+DeltaHaptic-v0: &free
+  n_timesteps: 200000
+  n_envs: 2
+  vec_env: subproc
+  normalize_obs: true
+  policy: MlpPolicy
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.9
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  target_entropy: -6.0
+  use_sde: false
+  policy_kwargs:
+    net_arch: [128, 128]
+    log_std_init: -2.0
+  env_kwargs: {}
+DeltaHapticWall-v0: *free
+DeltaHapticHold-v0: *free
+DeltaHapticRandomized-v0: *free
