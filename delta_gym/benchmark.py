@@ -195,9 +195,9 @@ def default_controllers(policy: str | Path | None = None) -> list[Controller]:
     ]
     path = Path(policy) if policy else shipped_policy()
     if path is not None and path.exists():
-        meta = path.with_name(path.stem + ".json")
-        comp = json.loads(meta.read_text()).get("compensator", "analytic") if meta.exists() else "analytic"
-        ctrls.append(ResidualPolicyController.load(path, comp, f"{comp}+residual"))
+        ctrl = ResidualPolicyController.load(path)
+        ctrl.name = f"{ctrl.compensator}+residual"
+        ctrls.append(ctrl)
     return ctrls
 
 

@@ -89,26 +89,59 @@ class StaticController:
 
 
 class ResidualPolicyController:
-    """A static compensator plus a trained stable-baselines3 policy's residual (deterministic)."""
+    """A static compensator plus a trained stable-baselines3 policy's residual (deterministic).
 
-    def __init__(self, model, compensator: str = "analytic", name: str | None = None) -> None:
+    ``obs_mean``/``obs_var`` are the observation normalisation the policy was trained with
+    (VecNormalize's running statistics, clipped at +-10 as there), applied before ``predict``.
+    """
+
+    def __init__(
+        self,
+        model,
+        compensator: str = "analytic",
+        name: str | None = None,
+        obs_mean: np.ndarray | None = None,
+        obs_var: np.ndarray | None = None,
+        clip_obs: float = 10.0,
+    ) -> None:
         self.model = model
         self.compensator = compensator
         self.name = name or f"{compensator}+residual"
+        self.obs_mean, self.obs_var, self.clip_obs = obs_mean, obs_var, clip_obs
 
     @classmethod
-    def load(cls, path: str | Path, compensator: str = "analytic", name: str | None = None) -> ResidualPolicyController:
-        """Load a policy saved by ``training/train.py`` (SAC or TD3, found from the zip's metadata)."""
+    def load(
+        cls, path: str | Path, compensator: str | None = None, name: str | None = None
+    ) -> ResidualPolicyController:
+        """Load a policy saved by ``training/train.py``: ``<name>.zip`` with ``<name>.json`` (metadata:
+        algo, compensator) and ``vecnormalize.pkl`` or ``<name>_vecnormalize.pkl`` beside it."""
+        import pickle
+
         from stable_baselines3 import SAC, TD3
 
         path = Path(path)
-        meta = path.with_suffix(".json")
-        algo = json.loads(meta.read_text()).get("algo", "sac") if meta.exists() else "sac"
-        model = {"sac": SAC, "td3": TD3}[algo.lower()].load(path, device="cpu")
-        return cls(model, compensator, name)
+        meta_path = path.with_suffix(".json")
+        if not meta_path.exists():
+            meta_path = path.with_name("policy.json")
+        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+        algo = meta.get("algo", "sac").lower()
+        model = {"sac": SAC, "td3": TD3}[algo].load(path, device="cpu")
+        mean = var = None
+        for norm in (path.with_name(path.stem + "_vecnormalize.pkl"), path.with_name("vecnormalize.pkl")):
+            if norm.exists():
+                with norm.open("rb") as fh:
+                    vn = pickle.load(fh)
+                mean, var = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
+                break
+        comp = compensator or meta.get("compensator", "analytic")
+        return cls(model, comp, name, mean, var)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        action, _ = self.model.predict(observation, deterministic=True)
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.obs_mean is not None:
+            obs = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + 1e-8), -self.clip_obs, self.clip_obs)
+            obs = obs.astype(np.float32)
+        action, _ = self.model.predict(obs, deterministic=True)
         return np.asarray(action, dtype=np.float32)
 
     def reset(self) -> None:

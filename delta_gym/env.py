@@ -45,6 +45,8 @@ from delta_gym.world import VirtualWall
 OVERTRAVEL_RAD = math.radians(5.0)
 #: Condition number of J that ends an episode (the usable workspace stays below 4.5).
 MAX_CONDITION = 10.0
+#: Where the hand is drawn relative to the point it holds (the end of the handle), m.
+HAND_VISUAL_OFFSET_M = np.array([0.08, 0.0, 0.0])
 #: Scale of the acceleration estimate in the observation.
 ACCEL_OBS_SCALE = 0.01
 
@@ -333,19 +335,24 @@ class DeltaHapticEnv(gym.Env):
         cid = self.sim.client_id
         if "hand" not in self._visuals:
             shape = pb.createVisualShape(
-                pb.GEOM_SPHERE, radius=0.02, rgbaColor=[0.95, 0.75, 0.6, 1.0], physicsClientId=cid
+                pb.GEOM_SPHERE, radius=0.025, rgbaColor=[0.95, 0.75, 0.6, 1.0], physicsClientId=cid
             )
             self._visuals["hand"] = pb.createMultiBody(baseMass=0, baseVisualShapeIndex=shape, physicsClientId=cid)
         if self._world_active and "wall" not in self._visuals:
             shape = pb.createVisualShape(
-                pb.GEOM_BOX, halfExtents=[0.15, 0.2, 0.001], rgbaColor=[0.4, 0.6, 0.9, 0.5], physicsClientId=cid
+                pb.GEOM_BOX, halfExtents=[0.06, 0.08, 0.001], rgbaColor=[0.4, 0.6, 0.9, 0.6], physicsClientId=cid
             )
             self._visuals["wall"] = pb.createMultiBody(baseMass=0, baseVisualShapeIndex=shape, physicsClientId=cid)
         if "wall" in self._visuals:
             z = float(self._world.point_m[2]) if self._world_active else -10.0
-            pb.resetBasePositionAndOrientation(self._visuals["wall"], [0.25, 0, z], [0, 0, 0, 1], physicsClientId=cid)
+            x, y = (float(v) for v in self.sim.handle_pos_m[:2])
+            pb.resetBasePositionAndOrientation(self._visuals["wall"], [x, y, z], [0, 0, 0, 1], physicsClientId=cid)
+        # The hand grasps the end of the handle, HAND_VISUAL_OFFSET_M in front of the point P it drives.
         pb.resetBasePositionAndOrientation(
-            self._visuals["hand"], self.hand.position_m.tolist(), [0, 0, 0, 1], physicsClientId=cid
+            self._visuals["hand"],
+            (self.hand.position_m + HAND_VISUAL_OFFSET_M).tolist(),
+            [0, 0, 0, 1],
+            physicsClientId=cid,
         )
 
     def render(self):
@@ -361,9 +368,9 @@ class DeltaHapticEnv(gym.Env):
         w, h = self.render_size
         view = pb.computeViewMatrixFromYawPitchRoll(
             cameraTargetPosition=[0.12, 0, 0],
-            distance=0.75,
-            yaw=60,
-            pitch=-20,
+            distance=0.9,
+            yaw=50,
+            pitch=-25,
             roll=0,
             upAxisIndex=2,
             physicsClientId=cid,

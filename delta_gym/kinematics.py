@@ -216,10 +216,13 @@ def jacobian_masked(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> t
     """J of shape (..., 3, 3) and a mask of the entries where V is invertible (J NaN elsewhere)."""
     alpha = as_vec3(alpha, "alpha")
     v, vw = _jacobian_parts(alpha, params)
-    det = np.linalg.det(v)
+    # V^-1 by Cramer's rule: its columns are v_2 x v_3, v_3 x v_1, v_1 x v_2 over det V (a batched
+    # np.linalg.solve is three times slower on millions of 3x3 systems).
+    cols = np.cross(v[..., [1, 2, 0], :], v[..., [2, 0, 1], :])  # (..., 3 columns, 3)
+    det = np.einsum("...k,...k->...", v[..., 0, :], cols[..., 0, :])
     ok = np.abs(det) > 1e-12 * params.bar_length_m**3
-    v_safe = np.where(ok[..., None, None], v, np.eye(3))
-    jac = np.linalg.solve(v_safe, vw[..., None, :] * np.eye(3))
+    scale = vw / np.where(ok, det, 1.0)[..., None]
+    jac = np.swapaxes(cols, -1, -2) * scale[..., None, :]
     return np.where(ok[..., None, None], jac, np.nan), ok
 
 
