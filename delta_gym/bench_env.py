@@ -1,4 +1,5 @@
-"""Benchmark of the Gymnasium envs: control steps per second and the overhead over bare physics.
+"""Benchmark of the Gymnasium envs: control steps per second, the overhead over bare physics, and the
+analytic baseline's force error (zero residual) on the timed episodes (seeds 0..repeats-1).
 
 The overhead ratio is (wall time of env.step) / (wall time of the same number of DeltaSim.step_fast
 calls with the same solver and drive), measured side by side in one run; it counts what the env adds
@@ -20,20 +21,21 @@ def _time_env(env_id: str, steps: int, repeats: int) -> float:
     import gymnasium as gym
 
     env = gym.make(f"delta_gym:{env_id}")
-    times = []
+    times, errors = [], []
     for r in range(repeats):
         env.reset(seed=r)
         t0 = time.perf_counter()
         done = 0
         while done < steps:
-            _, _, term, trunc, _ = env.step(np.zeros(3, dtype=np.float32))
+            _, _, term, trunc, info = env.step(np.zeros(3, dtype=np.float32))
+            errors.append(info["force_error_rms_n"])
             done += 1
             if term or trunc:
                 env.reset(seed=100 + r + done)
         times.append((time.perf_counter() - t0) / steps)
     n_sub = env.unwrapped.n_substeps
     env.close()
-    return float(np.median(times)), n_sub
+    return float(np.median(times)), n_sub, float(np.sqrt(np.mean(np.square(errors))))
 
 
 def _time_sim(n: int, repeats: int) -> float:
@@ -59,8 +61,9 @@ def main(steps: int = 400, repeats: int = 5, json_path: str | None = None) -> di
     sim_step = _time_sim(steps * 10, repeats)
     rows = {}
     for env_id in ENV_IDS:
-        per_step, n_sub = _time_env(env_id, steps, repeats)
+        per_step, n_sub, err = _time_env(env_id, steps, repeats)
         rows[env_id] = {
+            "baseline_force_error_rms_n": err,
             "control_steps_per_s": 1.0 / per_step,
             "physics_steps_per_s": n_sub / per_step,
             "real_time_factor": (n_sub / 1000.0) / per_step,

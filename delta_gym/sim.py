@@ -28,10 +28,10 @@ class SolverSettings:
     """PyBullet constraint-solver settings; the trade-off of accuracy against speed is measured by
     ``delta-gym bench-sim``. ``erp`` is the global error reduction of the point-to-point closures,
     ``gear_erp`` that of the parallelogram gears. The defaults are the cheapest measured setting
-    that keeps the loop-closure error under 0.01 mm at 0.5 m/s handle speed (20 iterations with
-    4 inner: 0.006 mm, against 0.03 mm at 10 and 0.002 mm at 30)."""
+    that keeps the loop-closure error under 0.01 mm with margin during 4 s of fast reaches at up to
+    0.7 m/s (max 0.004 mm at 25 iterations with 4 inner; 0.010 mm at 20, 0.034 mm at 10)."""
 
-    iterations: int = 20
+    iterations: int = 25
     inner_iterations: int = 4
     erp: float = 0.8
     closure_max_force_n: float = 1e5
