@@ -42,7 +42,7 @@ from delta_gym.validate import closure_in_motion, statics_check
 #: A pose off the symmetric home, so all three joints carry different loads (rad).
 BENCH_POSE_RAD = np.array([0.2, -0.1, 0.35])
 
-DEFAULT_SWEEP: tuple[tuple[int, int], ...] = ((5, 4), (10, 1), (10, 2), (10, 4), (20, 4), (30, 4), (50, 4))
+DEFAULT_SWEEP: tuple[tuple[int, int], ...] = ((5, 4), (10, 1), (10, 2), (10, 4), (20, 4), (25, 4), (30, 4), (50, 4))
 
 
 @dataclass(frozen=True)
