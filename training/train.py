@@ -33,9 +33,12 @@ def load_hyperparams(algo: str, env_id: str) -> dict[str, Any]:
     return dict(table[env_id])
 
 
-def zero_last_layer(model) -> None:
+def zero_last_layer(model, log_std_init: float = -2.0) -> None:
     """Residual policy learning (Silver et al. 2018): make the actor's mean output exactly zero, so
-    training starts at the base compensator."""
+    training starts at the base compensator. For SAC also start the exploration small: its log-std
+    head is a linear layer whose random initial output gives std ~ 1, i.e. residual torques that
+    saturate at +-residual_limit_nm at random (measured: early episodes 5-10x worse than the
+    baseline, with failures); zero weights and a bias of ``log_std_init`` give std = e^-2 = 0.14."""
     import torch
 
     actor = model.policy.actor
@@ -44,6 +47,10 @@ def zero_last_layer(model) -> None:
     with torch.no_grad():
         layer.weight.zero_()
         layer.bias.zero_()
+        log_std = getattr(actor, "log_std", None)
+        if isinstance(log_std, torch.nn.Linear):
+            log_std.weight.zero_()
+            log_std.bias.fill_(log_std_init)
     if hasattr(model.policy, "actor_target"):
         model.policy.actor_target.load_state_dict(actor.state_dict())
 
@@ -113,7 +120,7 @@ def train(
     except ImportError:
         pass
     model = cls(policy, venv, seed=seed, verbose=0, tensorboard_log=tb, device="cpu", **hp)
-    zero_last_layer(model)
+    zero_last_layer(model, float((hp.get("policy_kwargs") or {}).get("log_std_init", -2.0)))
 
     class SyncNorm(EvalCallback):
         def _on_step(self) -> bool:

@@ -3,7 +3,7 @@
 # normalised (VecNormalize, statistics saved beside the policy), actions are in [-1, 1] and scaled by
 # the env's residual_limit_nm.
 DeltaHaptic-v0: &free
-  n_timesteps: 200000
+  n_timesteps: 180000
   n_envs: 2
   vec_env: subproc
   normalize_obs: true

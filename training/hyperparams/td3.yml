@@ -1,6 +1,6 @@
 # TD3 hyperparameters per environment (Johannink et al. 2019 trained residuals with TD3).
 DeltaHaptic-v0: &free
-  n_timesteps: 200000
+  n_timesteps: 180000
   n_envs: 2
   vec_env: subproc
   normalize_obs: true
