@@ -1,0 +1,101 @@
+"""Static compensators and the static controller."""
+
+import json
+
+import numpy as np
+import pytest
+
+from delta_gym.controllers import COMPENSATORS, StaticController, load_calibration, make_compensator
+from delta_gym.drive import DriveParams
+from delta_gym.errors import DeltaInputError
+from delta_gym.kinematics import inverse_kinematics, jacobian
+from delta_gym.sim import DeltaSim
+from delta_gym.statics import GravityCompensator, LumpedMasses
+
+# Three poses around the workspace centre, off the symmetric ones: three different joint loads.
+POSES = inverse_kinematics(np.array([[0.22, 0.0, 0.0], [0.19, -0.03, 0.04], [0.25, 0.035, -0.03]]))
+FORCES = np.array([[0.0, 0.0, 0.0], [1.0, -2.0, 3.0], [-0.5, 0.25, -4.0]])
+
+
+def test_none_is_the_jacobian_transpose():
+    comp = make_compensator("none")
+    assert comp.masses == LumpedMasses(0.0, 0.0, 0.0)
+    for alpha in POSES:
+        assert np.all(comp.torque(alpha) == 0.0)
+        assert np.all(comp.torque(alpha, np.zeros(3)) == 0.0)
+        for f in FORCES[1:]:
+            expected = jacobian(alpha).T @ f
+            assert np.allclose(comp.torque(alpha, f), expected, rtol=1e-10, atol=1e-12)
+    # batched evaluation agrees with the single-pose path
+    batch = comp.torque(POSES, FORCES)
+    assert np.allclose(batch, [comp.torque(a, f) for a, f in zip(POSES, FORCES, strict=True)], rtol=1e-12, atol=1e-14)
+
+
+def test_exact_is_the_simulations_gravity_truth():
+    comp = make_compensator("exact")
+    sim = DeltaSim(drive=DriveParams().ideal())
+    try:
+        for alpha in POSES:
+            truth = sim.gravity_torque_truth(alpha)
+            assert np.abs(truth).max() > 0.1  # a real gravity load
+            assert np.allclose(comp.torque(alpha), truth, rtol=1e-12, atol=1e-14)
+        # F_des adds J^T F on top of gravity
+        f = FORCES[1]
+        added = comp.torque(POSES[1], f) - sim.gravity_torque_truth(POSES[1])
+        assert np.allclose(added, jacobian(POSES[1]).T @ f, rtol=1e-9, atol=1e-10)
+    finally:
+        sim.close()
+
+
+def test_analytic_is_the_papers_lumping_and_differs_from_exact():
+    analytic, exact = make_compensator("analytic"), make_compensator("exact")
+    assert analytic.masses == LumpedMasses.from_params()
+    assert not np.allclose(analytic.torque(POSES[1]), exact.torque(POSES[1]), rtol=1e-3)
+
+
+def test_calibrated_loads_the_shipped_calibration():
+    from importlib import resources
+
+    shipped = json.loads((resources.files("delta_gym") / "data" / "calibration.json").read_text())["masses"]
+    comp = make_compensator("calibrated")
+    assert comp.masses == LumpedMasses(shipped["disk_moment_kgm"], shipped["upper_mass_kg"], shipped["lower_mass_kg"])
+    assert load_calibration() == comp.masses
+    # close to the device's exact masses: it was identified on the simulated device
+    exact = LumpedMasses.exact_split()
+    assert np.allclose(comp.masses.as_array(), exact.as_array(), rtol=0.5)
+
+
+def test_calibrated_from_a_given_file(tmp_path):
+    path = tmp_path / "cal.json"
+    path.write_text(json.dumps({"masses": {"disk_moment_kgm": 0.01, "upper_mass_kg": 0.02, "lower_mass_kg": 0.7}}))
+    comp = make_compensator("calibrated", calibration=path)
+    assert comp.masses == LumpedMasses(0.01, 0.02, 0.7)
+    assert np.array_equal(
+        comp.torque(POSES[0]), GravityCompensator(masses=LumpedMasses(0.01, 0.02, 0.7)).torque(POSES[0])
+    )
+
+
+def test_make_compensator_passes_an_instance_through():
+    comp = GravityCompensator(masses=LumpedMasses(0.0, 0.1, 0.2))
+    assert make_compensator(comp) is comp
+
+
+@pytest.mark.parametrize("name", ["bogus", "Analytic", ""])
+def test_unknown_compensator_raises(name):
+    with pytest.raises(DeltaInputError):
+        make_compensator(name)
+    with pytest.raises(DeltaInputError):
+        StaticController(name)
+    assert issubclass(DeltaInputError, ValueError)
+
+
+@pytest.mark.parametrize("name", COMPENSATORS)
+def test_static_controller_acts_zero(name):
+    ctrl = StaticController(name)
+    assert ctrl.name == name and ctrl.compensator == name
+    ctrl.reset()
+    for obs in (np.zeros(24, dtype=np.float32), np.full(24, 3.0, dtype=np.float32)):
+        action = ctrl.act(obs)
+        assert action.shape == (3,) and action.dtype == np.float32
+        assert np.array_equal(action, np.zeros(3))
+    assert StaticController(name, "custom").name == "custom"
