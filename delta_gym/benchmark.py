@@ -105,9 +105,11 @@ def _free_metrics(rollouts: list[dict]) -> dict[str, float]:
         a = (v[2:] - v[:-2]) / (t[2:] - t[:-2])[:, None]
         forces.append(r["felt_force_n"][1:-1])
         accs.append(a)
-    f, a = np.concatenate(forces).ravel(), np.concatenate(accs).ravel()
-    a_c, f_c = a - a.mean(), f - f.mean()
-    mass = float(a_c @ f_c / (a_c @ a_c)) if a_c @ a_c > 0 else float("nan")
+    f, a = np.concatenate(forces), np.concatenate(accs)
+    # Per-axis offsets (a static error, mostly along Z) removed; the felt force is the force on the
+    # hand, -m a for a device of apparent mass m.
+    a_c, f_c = (a - a.mean(axis=0)).ravel(), (f - f.mean(axis=0)).ravel()
+    mass = float(-(a_c @ f_c) / (a_c @ a_c)) if a_c @ a_c > 0 else float("nan")
     return {
         "rms_n": float(np.sqrt(np.mean(rms**2))),
         "peak_n": peak,
@@ -281,7 +283,7 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
         ax.bar(range(len(vals)), vals, color=[f"C{i}" for i in range(len(vals))])
         ax.set_xticks(range(len(vals)), names, rotation=45, ha="right", fontsize=7)
         ax.set_title(label, fontsize=9)
-        if key.startswith("free") or key.startswith("static") or key.startswith("wall"):
+        if (key.startswith("free") or key.startswith("static") or key.startswith("wall")) and "mass" not in key:
             ax.set_yscale("log")
     fig.tight_layout()
     fig.savefig(out / "benchmark_bars.png", dpi=100)

@@ -25,6 +25,8 @@ step (workspace left, singularity, simulation error) terminates the episode with
 from __future__ import annotations
 
 import math
+import os
+import sys
 from typing import Any
 
 import gymnasium as gym
@@ -133,11 +135,15 @@ class DeltaHapticEnv(gym.Env):
     ) -> None:
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         super().__init__()
-        ratio = physics_hz / control_hz
-        if not (control_hz > 0 and physics_hz > 0 and abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1):
+        rates_ok = all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in (physics_hz, control_hz))
+        ratio = physics_hz / control_hz if rates_ok else 0.0
+        if not (rates_ok and abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1):
             raise DeltaInputError(f"physics_hz ({physics_hz}) must be a positive multiple of control_hz ({control_hz})")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise DeltaInputError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if render_mode == "human" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            # pybullet.connect(GUI) without an X server exits the interpreter: refuse instead.
+            raise DeltaInputError("render_mode='human' needs a display (DISPLAY is unset); use 'rgb_array'")
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
         self.params = params
@@ -163,7 +169,9 @@ class DeltaHapticEnv(gym.Env):
         self.accel_filter = VelocityEstimator(self.dt_s, accel_cutoff_hz)
         self.render_size = render_size
         n_obs = 27 if self.force_sensor else 24
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float32)
+        bound = self._observation_bounds()
+        self.observation_space = spaces.Box(-bound, bound, dtype=np.float32)
+        self._obs_bound = bound
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self._visuals: dict[str, int] = {}
         self._episode = None
@@ -193,6 +201,23 @@ class DeltaHapticEnv(gym.Env):
         self._f_des = self._world.force(pos, self._vel_est) if self._world_active else np.zeros(3)
         self._tau_base = self.compensator.torque(a, self._f_des)
 
+    def _observation_bounds(self) -> np.ndarray:
+        """Symmetric physical bounds of each observation entry; observations are clipped into them."""
+        torque = self.nominal_drive.joint_torque_limit_nm * 2.0
+        parts = [
+            [math.pi] * 3,  # joint angles, rad
+            [50.0] * 3,  # joint speeds, rad/s
+            [100.0] * 3,  # 0.01 x joint accelerations, rad/s^2
+            [1.0] * 3,  # handle position, m
+            [10.0] * 3,  # handle speed, m/s
+            [torque] * 3,  # compensator torque, N m
+            [100.0] * 3,  # F_des, N
+            [1.0] * 3,  # last action
+        ]
+        if self.force_sensor:
+            parts.append([100.0] * 3)  # hand force, N
+        return np.asarray(sum(parts, []), dtype=np.float32)
+
     def _observation(self) -> np.ndarray:
         parts = [
             self._alpha_enc,
@@ -206,7 +231,8 @@ class DeltaHapticEnv(gym.Env):
         ]
         if self.force_sensor:
             parts.append(self._hand_force)
-        return np.concatenate(parts).astype(np.float32)
+        obs = np.concatenate(parts).astype(np.float32)
+        return np.clip(obs, -self._obs_bound, self._obs_bound)
 
     # -- gym API --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -309,6 +335,8 @@ class DeltaHapticEnv(gym.Env):
             "contact_steps": contact_steps,
             "time_s": sim.time_s,
         }
+        # Torques and F_des in info are the controller's current command (from the encoder reading
+        # after this step), as in the observation; the felt force is the last physics step's.
         if failure is not None:
             info["failure"] = failure
         if self.render_mode == "human":

@@ -112,37 +112,24 @@ def _synthetic_rollouts(mass_kg: float, sign: float, noise_n: float, seed: int =
 
 
 def test_free_metrics_fit_recovers_a_known_mass():
+    """felt_force_n is the force on the hand, -m a for an apparent mass m."""
     m = 0.73
-    exact = benchmark._free_metrics(_synthetic_rollouts(m, 1.0, 0.0))
+    exact = benchmark._free_metrics(_synthetic_rollouts(m, -1.0, 0.0))
     assert exact["apparent_mass_kg"] == pytest.approx(m, rel=1e-9)
     assert exact["rms_n"] == pytest.approx(0.5) and exact["peak_n"] == pytest.approx(2.7)
     assert exact["failures"] == 0
-    noisy = benchmark._free_metrics(_synthetic_rollouts(m, 1.0, 0.05, seed=1))
+    noisy = benchmark._free_metrics(_synthetic_rollouts(m, -1.0, 0.05, seed=1))
     assert noisy["apparent_mass_kg"] == pytest.approx(m, rel=0.02)
-    # the fit is linear in the force: the sign follows the data's
-    assert benchmark._free_metrics(_synthetic_rollouts(m, -1.0, 0.0))["apparent_mass_kg"] == pytest.approx(-m)
+    # a device that pushed the hand along its acceleration would have a negative apparent mass
+    assert benchmark._free_metrics(_synthetic_rollouts(m, 1.0, 0.0))["apparent_mass_kg"] == pytest.approx(-m)
 
 
-@pytest.mark.xfail(
-    reason="_free_metrics centres force and acceleration over all three axes pooled (ravel, then one mean), so a "
-    "per-axis offset of the felt force (a compensator's static error, mostly along Z: about 8 N with 'none') "
-    "correlates with per-axis mean accelerations and biases the fitted mass (0.63 instead of 0.73 kg here). Fix "
-    "in benchmark._free_metrics: subtract the per-axis means (axis=0) before ravelling.",
-    strict=False,
-)
 def test_free_metrics_fit_ignores_per_axis_offsets():
     m = 0.73
-    rolls = _synthetic_rollouts(m, 1.0, 0.0, offset_n=np.array([0.3, -0.2, 8.0]))
+    rolls = _synthetic_rollouts(m, -1.0, 0.0, offset_n=np.array([0.3, -0.2, 8.0]))
     assert benchmark._free_metrics(rolls)["apparent_mass_kg"] == pytest.approx(m, rel=1e-6)
 
 
-@pytest.mark.xfail(
-    reason="_free_metrics reports the slope of felt force against acceleration, but felt_force_n is the force the "
-    "handle applies to the hand (env.py: F_felt = -F_hand), which is -m a for a device of apparent mass m: the "
-    "benchmark prints negative apparent masses (about -1 kg for the exact statics on the quick config) and "
-    "plot_benchmark puts them on a log axis. Fix in benchmark._free_metrics: mass = -slope.",
-    strict=False,
-)
 def test_free_metrics_apparent_mass_is_positive_for_a_real_inertia():
     m = 0.73
     felt_is_minus_m_a = _synthetic_rollouts(m, -1.0, 0.0)

@@ -57,12 +57,6 @@ def test_check_env_passes(env_id):
     assert other == []
 
 
-@pytest.mark.xfail(
-    reason="observation_space is Box(-inf, inf): check_env warns 'A Box observation space minimum value is "
-    "-infinity' (and maximum). Fix in env.py: give the Box finite physical bounds (joint range, speed, torque "
-    "and force limits) and clip the observation into them.",
-    strict=False,
-)
 @pytest.mark.parametrize("env_id", list(ENV_IDS))
 def test_check_env_gives_no_warnings(env_id):
     assert _check_env_warnings(env_id) == []
@@ -100,14 +94,6 @@ def test_gym_make_in_a_fresh_interpreter():
     assert f"RESULT (24,) {MAX_EPISODE_STEPS}" in proc.stdout
 
 
-@pytest.mark.xfail(
-    sys.platform.startswith("linux") and not os.environ.get("DISPLAY"),
-    reason="render_mode='human' without a display: pybullet.connect(GUI) prints 'cannot connect to X server' and "
-    "exits the interpreter (status 1), so check_env's default render check kills pytest. Fix in env.py/sim.py: "
-    "check for a display before pb.connect(pb.GUI) and raise DeltaInputError (or fall back to DIRECT with a "
-    "warning).",
-    strict=False,
-)
 def test_human_render_mode_without_display_raises_instead_of_exiting():
     code = (
         "import gymnasium as gym\n"
@@ -120,7 +106,7 @@ def test_human_render_mode_without_display_raises_instead_of_exiting():
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     proc = _run_fresh(code, env)
     assert proc.returncode == 0, proc.stdout[-500:]
-    assert "RESULT" in proc.stdout
+    assert "RESULT raised DeltaInputError" in proc.stdout
 
 
 # -- determinism ---------------------------------------------------------------------------------------
@@ -337,12 +323,6 @@ def test_physics_and_control_rates():
             DeltaHapticEnv(physics_hz=physics_hz, control_hz=control_hz)
 
 
-@pytest.mark.xfail(
-    reason="DeltaHapticEnv(control_hz=0) raises ZeroDivisionError: env.py computes physics_hz / control_hz before "
-    "checking control_hz > 0. Fix: validate both rates (positive, finite) before the division.",
-    raises=ZeroDivisionError,
-    strict=False,
-)
 def test_zero_control_rate_raises_input_error():
     with pytest.raises(DeltaInputError):
         DeltaHapticEnv(physics_hz=1000, control_hz=0)
