@@ -16,7 +16,7 @@ DeltaHaptic-v0: &free
   tau: 0.01
   train_freq: 1
   gradient_steps: 1
-  ent_coef: auto
+  ent_coef: auto_0.01  # start small: with rewards of order -1 per step an initial 1.0 drowns them (measured)
   target_entropy: -6.0
   use_sde: false
   policy_kwargs:
