@@ -16,10 +16,13 @@ velocity estimate through a 20 Hz one: the encoders' 0.26 mrad counts make raw d
 
 Action: the residual joint torque in [-1, 1]^3, scaled by ``residual_limit_nm`` (default 0.5 N m).
 
-Reward per control step: -mean over its physics steps of ||F_felt - F_des||^2 / force_scale_n^2
-minus ``action_penalty * ||a||^2``; F_felt is the force the handle applies to the hand. A failed
-step (workspace left, singularity, simulation error) terminates the episode with an extra
-``failure_penalty``.
+Reward per control step: -mean over its physics steps of ||F_felt - F_des||^2 / force_scale_n^2,
+capped at ``max_step_cost`` (10), minus ``action_penalty * ||a||^2``; F_felt is the force the handle
+applies to the hand. A failed step (workspace left, singularity, simulation error) terminates the
+episode with ``failure_penalty`` (100). The cap and the penalty make ending an episode never pay: with
+an uncapped cost and a penalty of 10, a policy whose steps cost more than 1 gained by crashing at
+gamma = 0.9 (a first SAC run learned exactly that); now the penalty is at least the largest
+discounted cost of going on, max_step_cost / (1 - 0.9).
 """
 
 from __future__ import annotations
@@ -118,7 +121,8 @@ class DeltaHapticEnv(gym.Env):
         residual_limit_nm: float = 0.5,
         force_scale_n: float = 1.0,
         action_penalty: float = 0.01,
-        failure_penalty: float = 10.0,
+        failure_penalty: float = 100.0,
+        max_step_cost: float = 10.0,
         randomize: bool = False,
         force_sensor: bool = False,
         operator: bool = True,
@@ -155,6 +159,7 @@ class DeltaHapticEnv(gym.Env):
         self.force_scale_n = float(force_scale_n)
         self.action_penalty = float(action_penalty)
         self.failure_penalty = float(failure_penalty)
+        self.max_step_cost = float(max_step_cost)
         self.randomize = bool(randomize)
         self.force_sensor = bool(force_sensor)
         self.operator = bool(operator)
@@ -310,7 +315,7 @@ class DeltaHapticEnv(gym.Env):
         self._steps += 1
         self._last_action = a
         mean_sq = err_sq / self.n_substeps
-        reward = -mean_sq / self.force_scale_n**2 - self.action_penalty * float(a @ a)
+        reward = -min(mean_sq / self.force_scale_n**2, self.max_step_cost) - self.action_penalty * float(a @ a)
         if failure is None:
             failure = self._workspace_failure()
         terminated = failure is not None

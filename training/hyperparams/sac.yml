@@ -11,7 +11,7 @@ DeltaHaptic-v0: &free
   learning_rate: 0.0003
   buffer_size: 300000
   batch_size: 256
-  learning_starts: 2000
+  learning_starts: 500  # SB3 acts uniformly at random before this: keep the warm-up short for a residual
   gamma: 0.9
   tau: 0.01
   train_freq: 1
