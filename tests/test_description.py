@@ -176,6 +176,7 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
 
     names = zipfile.ZipFile(wheel).namelist()
     assert "delta_gym/urdf/delta.urdf" in names and "delta_gym/urdf/delta_closures.json" in names
+    assert "delta_gym/data/calibration.json" in names
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], **run)
