@@ -122,14 +122,17 @@ def train(
     model = cls(policy, venv, seed=seed, verbose=0, tensorboard_log=tb, device="cpu", **hp)
     zero_last_layer(model, float((hp.get("policy_kwargs") or {}).get("log_std_init", -2.0)))
 
-    class SyncNorm(EvalCallback):
+    class HeldOutEval(EvalCallback):
+        """Every evaluation replays the same held-out episodes (seeds EVAL_SEED_BASE + seed ...), so
+        that successive evaluations, and the best-model choice, compare like with like."""
+
         def _on_step(self) -> bool:
-            if normalize and self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                eval_env.obs_rms = venv.obs_rms
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                eval_env.seed(EVAL_SEED_BASE + seed)
             return super()._on_step()
 
     callbacks = [
-        SyncNorm(
+        HeldOutEval(
             eval_env,
             n_eval_episodes=eval_episodes,
             eval_freq=max(1, eval_freq // n_envs),
