@@ -140,7 +140,9 @@ def train(
             log_path=str(out / "eval"),
             deterministic=True,
         ),
-        CheckpointCallback(max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), name_prefix=algo),
+        CheckpointCallback(
+            max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), name_prefix=algo, save_vecnormalize=normalize
+        ),
     ]
     t0 = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress, tb_log_name=algo)
