@@ -310,6 +310,10 @@ class DeltaSim:
         return self._alpha
 
     @property
+    def alpha_dot_radps(self) -> np.ndarray:
+        return self._alpha_dot
+
+    @property
     def handle_pos_m(self) -> np.ndarray:
         return self._pos
 

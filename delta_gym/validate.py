@@ -62,7 +62,7 @@ def holding_torque_from(
     for k in range(n_settle + n_avg):
         err = alpha - sim.alpha_rad
         integral += err * sim.dt_s
-        tau = feed + HOLD_KP_NM_PER_RAD * err - HOLD_KD_NMS_PER_RAD * sim._alpha_dot + HOLD_KI_NM_PER_RAD_S * integral
+        tau = feed + HOLD_KP_NM_PER_RAD * err - HOLD_KD_NMS_PER_RAD * sim.alpha_dot_radps + HOLD_KI_NM_PER_RAD_S * integral
         if force.any():
             sim.apply_handle_force(-force)
         sim.step_fast(tau)
@@ -120,7 +120,7 @@ def closure_in_motion(
     kp, kd = 60.0, 1.5
     for k in range(n):
         a = sim.alpha_rad
-        tau = sim.gravity_torque_truth(a) + kp * (alpha_ref[k] - a) + kd * (alpha_dot_ref[k] - sim._alpha_dot)
+        tau = sim.gravity_torque_truth(a) + kp * (alpha_ref[k] - a) + kd * (alpha_dot_ref[k] - sim.alpha_dot_radps)
         sim.step_fast(tau)
         errs[k] = sim.closure_error_m()
         speeds[k] = np.linalg.norm(sim.handle_vel_mps)
