@@ -62,7 +62,8 @@ def holding_torque_from(
     for k in range(n_settle + n_avg):
         err = alpha - sim.alpha_rad
         integral += err * sim.dt_s
-        tau = feed + HOLD_KP_NM_PER_RAD * err - HOLD_KD_NMS_PER_RAD * sim.alpha_dot_radps + HOLD_KI_NM_PER_RAD_S * integral
+        damping = HOLD_KD_NMS_PER_RAD * sim.alpha_dot_radps
+        tau = feed + HOLD_KP_NM_PER_RAD * err - damping + HOLD_KI_NM_PER_RAD_S * integral
         if force.any():
             sim.apply_handle_force(-force)
         sim.step_fast(tau)
