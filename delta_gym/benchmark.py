@@ -121,7 +121,8 @@ def _free_metrics(rollouts: list[dict]) -> dict[str, float]:
 def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: str | None = None) -> dict:
     """All metrics for one controller (see the module docstring)."""
     comp = controller.compensator
-    out: dict = {"controller": controller.name, "compensator": comp}
+    sensor = bool(getattr(controller, "force_sensor", False))
+    out: dict = {"controller": controller.name, "compensator": comp, "force_sensor": sensor}
     # Static grid on the friction-free device, held by a stiff hand.
     env = DeltaHapticEnv(
         task=FixedPointTask(WORKSPACE_CENTRE_M),
@@ -172,7 +173,9 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     env.close()
     out["drift_mmps"] = float(np.mean(drifts))
     # Virtual wall.
-    env = DeltaHapticEnv(task=WallTask(), compensator=comp, episode_s=cfg.episode_s, calibration=calibration)
+    env = DeltaHapticEnv(
+        task=WallTask(), compensator=comp, episode_s=cfg.episode_s, calibration=calibration, force_sensor=sensor
+    )
     sq = steps = 0.0
     for k in range(cfg.wall_episodes):
         r = run_episode(env, controller, cfg.seed_base + 500 + k)
@@ -195,19 +198,22 @@ def default_controllers(policy: str | Path | None = None) -> list[Controller]:
             ("exact", "exact-statics"),
         )
     ]
-    path = Path(policy) if policy else shipped_policy()
-    if path is not None and path.exists():
-        ctrl = ResidualPolicyController.load(path)
-        ctrl.name = f"{ctrl.compensator}+residual"
-        ctrls.append(ctrl)
+    for path in [Path(policy)] if policy else shipped_policies():
+        try:
+            ctrls.append(ResidualPolicyController.load(path))
+        except ImportError as exc:  # stable-baselines3 comes with the [train] extra
+            import warnings
+
+            warnings.warn(f"skipping the residual policy {path.name}: {exc}", stacklevel=2)
     return ctrls
 
 
-def shipped_policy() -> Path | None:
+def shipped_policies() -> list[Path]:
+    """The residual policies that ship with the package (delta_gym/policies/*.zip)."""
     from importlib import resources
 
-    p = Path(str(resources.files("delta_gym") / "policies" / "residual_sac.zip"))
-    return p if p.exists() else None
+    folder = Path(str(resources.files("delta_gym") / "policies"))
+    return sorted(folder.glob("*.zip")) if folder.is_dir() else []
 
 
 TABLE_COLUMNS = [

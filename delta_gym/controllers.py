@@ -61,6 +61,7 @@ class Controller(Protocol):
 
     name: str
     compensator: str
+    force_sensor: bool  # the policy observes the hand force (a device with a force sensor)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """Residual action in [-1, 1]^3 for one control step."""
@@ -75,6 +76,7 @@ class StaticController:
 
     compensator: str
     name: str = ""
+    force_sensor: bool = False
 
     def __post_init__(self) -> None:
         if self.compensator not in COMPENSATORS:
@@ -103,10 +105,12 @@ class ResidualPolicyController:
         obs_mean: np.ndarray | None = None,
         obs_var: np.ndarray | None = None,
         clip_obs: float = 10.0,
+        force_sensor: bool = False,
     ) -> None:
         self.model = model
         self.compensator = compensator
-        self.name = name or f"{compensator}+residual"
+        self.force_sensor = force_sensor
+        self.name = name or f"{compensator}+residual" + ("(force sensor)" if force_sensor else "")
         self.obs_mean, self.obs_var, self.clip_obs = obs_mean, obs_var, clip_obs
 
     @classmethod
@@ -134,7 +138,8 @@ class ResidualPolicyController:
                 mean, var = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
                 break
         comp = compensator or meta.get("compensator", "analytic")
-        return cls(model, comp, name, mean, var)
+        sensor = bool((meta.get("env_kwargs") or {}).get("force_sensor", False))
+        return cls(model, comp, name, mean, var, force_sensor=sensor)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)

@@ -251,7 +251,8 @@ def urdf_text(params: DeltaParams = DEFAULT_PARAMS) -> str:
     ]
     for link in links:
         out.append(f"  <link name={quoteattr(link.name)}>")
-        if link.mass_kg > 0:
+        # The fixed base gets an explicit zero inertial: without one PyBullet warns and assumes 1 kg.
+        if link.mass_kg >= 0:
             ixx, iyy, izz = link.inertia
             out += [
                 "    <inertial>",

@@ -158,6 +158,7 @@ def train(
         "n_envs": n_envs,
         "wall_time_s": round(wall, 1),
         "compensator": env_kwargs.get("compensator", "analytic"),
+        "env_kwargs": env_kwargs,
         "normalize_obs": normalize,
         "command": " ".join(sys.argv),
         "hyperparams": {k: v for k, v in hp.items() if k != "action_noise"},
