@@ -58,7 +58,7 @@ def test_reset_places_every_link_exactly(ideal, alpha):
 
 def test_settings_defaults():
     s = SolverSettings()
-    assert (s.iterations, s.inner_iterations, s.erp) == (20, 4, 0.8)
+    assert (s.iterations, s.inner_iterations, s.erp) == (25, 4, 0.8)
 
 
 def test_loop_closure_in_fast_motion(ideal):
