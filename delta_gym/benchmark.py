@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from delta_gym.controllers import Controller, ResidualPolicyController, StaticController
+from delta_gym.controllers import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.drive import DriveParams
 from delta_gym.env import DeltaHapticEnv
 from delta_gym.operator import ArmParams
@@ -188,7 +188,8 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
 
 
 def default_controllers(policy: str | Path | None = None) -> list[Controller]:
-    """none, analytic, calibrated, exact-statics and, if a policy is given or shipped, analytic+residual."""
+    """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
+    inertia feed-forward) and the given policy or every shipped one (analytic+residual)."""
     ctrls: list[Controller] = [
         StaticController(c, name)
         for c, name in (
@@ -198,6 +199,7 @@ def default_controllers(policy: str | Path | None = None) -> list[Controller]:
             ("exact", "exact-statics"),
         )
     ]
+    ctrls.append(FeedforwardController("calibrated"))
     for path in [Path(policy)] if policy else shipped_policies():
         try:
             ctrls.append(ResidualPolicyController.load(path))
