@@ -99,3 +99,20 @@ def test_static_controller_acts_zero(name):
         assert action.shape == (3,) and action.dtype == np.float32
         assert np.array_equal(action, np.zeros(3))
     assert StaticController(name, "custom").name == "custom"
+
+
+def test_feedforward_controller_friction_and_inertia():
+    from delta_gym.controllers import FeedforwardController
+
+    ctrl = FeedforwardController()
+    obs = np.zeros(24, dtype=np.float32)
+    obs[0:3] = [0.3, 0.2, 0.4]
+    assert np.array_equal(ctrl.act(obs), np.zeros(3, dtype=np.float32))  # at rest: nothing to feed forward
+    moving = obs.copy()
+    moving[3:6] = [2.0, -2.0, 0.0]  # rad/s
+    a = ctrl.act(moving)
+    assert a[0] > 0 and a[1] < 0 and abs(a[2]) < 1e-6  # friction opposes... is compensated along the motion
+    accel = obs.copy()
+    accel[6:9] = [0.5, 0.0, 0.0]  # 0.01 x 50 rad/s^2
+    b = ctrl.act(accel)
+    assert b[0] > 0 and np.all(np.abs(b) <= 1.0)
