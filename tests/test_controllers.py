@@ -111,7 +111,7 @@ def test_feedforward_controller_friction_and_inertia():
     moving = obs.copy()
     moving[3:6] = [2.0, -2.0, 0.0]  # rad/s
     a = ctrl.act(moving)
-    assert a[0] > 0 and a[1] < 0 and abs(a[2]) < 1e-6  # friction opposes... is compensated along the motion
+    assert a[0] > 0 and a[1] < 0 and abs(a[2]) < 1e-6  # friction is compensated along the motion
     accel = obs.copy()
     accel[6:9] = [0.5, 0.0, 0.0]  # 0.01 x 50 rad/s^2
     b = ctrl.act(accel)
