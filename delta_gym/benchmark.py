@@ -129,6 +129,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         compensator=comp,
         drive=DriveParams().ideal(),
         arm=STIFF_HAND,
+        force_sensor=sensor,
         episode_s=0.6,
         calibration=calibration,
     )
@@ -149,7 +150,11 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     series = None
     for speed in ("slow", "fast"):
         env = DeltaHapticEnv(
-            task=FreeSpaceTask(speed=speed), compensator=comp, episode_s=cfg.episode_s, calibration=calibration
+            task=FreeSpaceTask(speed=speed),
+            compensator=comp,
+            episode_s=cfg.episode_s,
+            calibration=calibration,
+            force_sensor=sensor,
         )
         rolls = [run_episode(env, controller, cfg.seed_base + k) for k in range(cfg.episodes)]
         env.close()
@@ -163,6 +168,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         compensator=comp,
         operator=False,
         episode_s=1.0,
+        force_sensor=sensor,
         calibration=calibration,
     )
     drifts = []
