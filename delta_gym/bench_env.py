@@ -9,6 +9,7 @@ per physics step: encoder read-out and velocity estimates, FK, F_des, the compen
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -82,7 +83,7 @@ def main(steps: int = 400, repeats: int = 5, json_path: str | None = None) -> di
             f"{r['real_time_factor']:.2f}",
             f"{r['overhead_ratio']:.2f}",
         )
-    Console().print(table)
+    Console(width=None if sys.stdout.isatty() else 200).print(table)
     result = {"sim_step_fast_steps_per_s": 1.0 / sim_step, "envs": rows}
     if json_path:
         Path(json_path).write_text(json.dumps(result, indent=2))

@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -272,7 +273,7 @@ def run_benchmark(
             r["controller"],
             *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in TABLE_COLUMNS],
         )
-    Console().print(table)
+    Console(width=None if sys.stdout.isatty() else 200).print(table)
     (out / "benchmark.json").write_text(json.dumps({"config": cfg.__dict__, "results": results}, indent=2))
     with (out / "benchmark.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
