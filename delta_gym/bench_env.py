@@ -73,7 +73,7 @@ def main(steps: int = 400, repeats: int = 5, json_path: str | None = None) -> di
     table = Table(
         title=f"Env speed (median of {repeats} x {steps} control steps; bare sim {1 / sim_step:,.0f} steps/s)"
     )
-    for col in ("env", "control steps/s", "physics steps/s", "x real time", "overhead vs sim"):
+    for col in ("env", "control steps/s", "physics steps/s", "x real time", "overhead vs sim", "analytic RMS N"):
         table.add_column(col, justify="right")
     for env_id, r in rows.items():
         table.add_row(
@@ -82,6 +82,7 @@ def main(steps: int = 400, repeats: int = 5, json_path: str | None = None) -> di
             f"{r['physics_steps_per_s']:,.0f}",
             f"{r['real_time_factor']:.2f}",
             f"{r['overhead_ratio']:.2f}",
+            f"{r['baseline_force_error_rms_n']:.3f}",
         )
     Console(width=None if sys.stdout.isatty() else 200).print(table)
     result = {"sim_step_fast_steps_per_s": 1.0 / sim_step, "envs": rows}
