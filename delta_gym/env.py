@@ -39,7 +39,7 @@ from gymnasium import spaces
 from delta_gym.controllers import make_compensator
 from delta_gym.drive import DriveParams
 from delta_gym.errors import DeltaInputError, SimulationError
-from delta_gym.kinematics import fk_components, singularity_measures
+from delta_gym.kinematics import fk_components, inverse_kinematics, singularity_measures
 from delta_gym.operator import DEFAULT_ARM, ArmParams, OperatorHand
 from delta_gym.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.sim import DeltaSim, SolverSettings
@@ -191,13 +191,17 @@ class DeltaHapticEnv(gym.Env):
         self.__init__(**state["init_kwargs"])
 
     # -- sensing ------------------------------------------------------------------------------
-    def _sense(self) -> None:
-        """Encoder angles, velocity estimates, handle estimate from the FK, F_des, base torque."""
-        a = self.sim.encoder_alpha_rad()
+    def _encoder_fk(self, a: np.ndarray) -> np.ndarray:
+        """Handle position (m) from encoder angles: the scalar closed-form FK (a few microseconds)."""
         ca = [math.cos(a[0]), math.cos(a[1]), math.cos(a[2])]
         sa = [math.sin(a[0]), math.sin(a[1]), math.sin(a[2])]
         (x, y, z), _, _ = fk_components(ca, sa, self.params, math)
-        pos = np.array([x, y, z])
+        return np.array([x, y, z])
+
+    def _sense(self) -> None:
+        """Encoder angles, velocity estimates, handle estimate from the FK, F_des, base torque."""
+        a = self.sim.encoder_alpha_rad()
+        pos = self._encoder_fk(a)
         self._alpha_enc = a
         self._alpha_dot_est = self.alpha_filter.update(a)
         self._alpha_ddot_est = self.accel_filter.update(self._alpha_dot_est)
@@ -249,8 +253,6 @@ class DeltaHapticEnv(gym.Env):
         self._episode = episode
         self._world = episode.world
         self._world_active = isinstance(episode.world, VirtualWall)
-        from delta_gym.kinematics import inverse_kinematics
-
         alpha0 = inverse_kinematics(episode.start_m, self.params)
         self.sim.reset(alpha0)
         self.hand.reset(episode.motion, position_m=self.sim.handle_pos_m)
@@ -259,9 +261,7 @@ class DeltaHapticEnv(gym.Env):
         self._hand_force = np.zeros(3)
         a = self.sim.encoder_alpha_rad()
         self.alpha_filter.reset(a)
-        ca, sa = [math.cos(v) for v in a], [math.sin(v) for v in a]
-        (x, y, z), _, _ = fk_components(ca, sa, self.params, math)
-        self.pos_filter.reset(np.array([x, y, z]))
+        self.pos_filter.reset(self._encoder_fk(a))
         self._sense()
         self._steps = 0
         info = {"start_m": episode.start_m.copy(), "task": self.task.name, "compensator": self.compensator_name}
