@@ -196,7 +196,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
 
 def default_controllers(policy: str | Path | None = None) -> list[Controller]:
     """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
-    inertia feed-forward) and the given policy or every shipped one (analytic+residual)."""
+    inertia feed-forward) and the given policy or every shipped one (e.g. analytic+SAC residual)."""
     ctrls: list[Controller] = [
         StaticController(c, name)
         for c, name in (

@@ -139,6 +139,7 @@ class ResidualPolicyController:
                 break
         comp = compensator or meta.get("compensator", "analytic")
         sensor = bool((meta.get("env_kwargs") or {}).get("force_sensor", False))
+        name = name or f"{comp}+{algo.upper()} residual" + (" (force sensor)" if sensor else "")
         return cls(model, comp, name, mean, var, force_sensor=sensor)
 
     def act(self, observation: np.ndarray) -> np.ndarray:

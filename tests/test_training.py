@@ -84,7 +84,7 @@ def test_train_saves_a_loadable_policy(train_mod, tmp_path):
     assert meta["compensator"] == "analytic" and meta["normalize_obs"] is True and meta["n_envs"] == 1
 
     ctrl = ResidualPolicyController.load(tmp_path / "policy.zip")
-    assert ctrl.compensator == "analytic" and ctrl.name == "analytic+residual"
+    assert ctrl.compensator == "analytic" and ctrl.name == "analytic+SAC residual"
     assert ctrl.obs_mean is not None and ctrl.obs_mean.shape == (24,)
     mu = ctrl.model.policy.actor.mu
     assert mu.weight.abs().max() > 0  # gradient steps after learning_starts moved the zeroed layer
