@@ -307,6 +307,30 @@ def usable_positions(
     return ok & ~near_singularity(safe, params)
 
 
+def usable_points_in_ball(
+    rng: np.random.Generator,
+    centre_m: ArrayLike,
+    radius_m: float,
+    n: int,
+    params: DeltaParams = DEFAULT_PARAMS,
+    margin_rad: float = DEFAULT_MARGIN_RAD,
+    batch: int = 32,
+    max_batches: int = 1000,
+) -> np.ndarray:
+    """``n`` points (n, 3) drawn uniformly in the ball of ``radius_m`` around ``centre_m`` and kept
+    where ``usable_positions``; candidates come in batches of ``batch`` (rejection sampling)."""
+    centre = as_vec3(centre_m, "centre_m").reshape(3)
+    out: list[np.ndarray] = []
+    for _ in range(max_batches):
+        d = rng.normal(size=(batch, 3))
+        d *= radius_m * rng.uniform(size=(batch, 1)) ** (1 / 3) / np.linalg.norm(d, axis=1, keepdims=True)
+        pts = centre + d
+        out.extend(pts[usable_positions(pts, params, margin_rad)])
+        if len(out) >= n:
+            return np.array(out[:n])
+    raise MotionGenerationError(f"fewer than {n} usable points in {max_batches} batches around {centre}")
+
+
 def usable_segments(
     start_m: ArrayLike,
     ends_m: ArrayLike,

@@ -18,7 +18,7 @@ from delta_gym.operator import (
     SpeedClass,
     hold_motion,
     reaching_motion,
-    usable_positions,
+    usable_points_in_ball,
     usable_segments,
 )
 from delta_gym.params import DEFAULT_PARAMS, DeltaParams
@@ -45,14 +45,10 @@ def random_start(
     rng: np.random.Generator, params: DeltaParams = DEFAULT_PARAMS, radius_m: float = START_RADIUS_M
 ) -> np.ndarray:
     """A usable point drawn uniformly in the ball of ``radius_m`` around WORKSPACE_CENTRE_M."""
-    for _ in range(100):
-        d = rng.normal(size=(32, 3))
-        d *= radius_m * rng.uniform(size=(32, 1)) ** (1 / 3) / np.linalg.norm(d, axis=1, keepdims=True)
-        pts = WORKSPACE_CENTRE_M + d
-        ok = usable_positions(pts, params, margin_rad=TARGET_MARGIN_RAD)
-        if ok.any():
-            return pts[int(np.argmax(ok))]
-    raise MotionGenerationError("no usable start point found around the workspace centre")
+    try:
+        return usable_points_in_ball(rng, WORKSPACE_CENTRE_M, radius_m, 1, params, TARGET_MARGIN_RAD, 32, 100)[0]
+    except MotionGenerationError as exc:
+        raise MotionGenerationError("no usable start point found around the workspace centre") from exc
 
 
 class Task:

@@ -77,17 +77,12 @@ def random_workspace_poses(
 ) -> np.ndarray:
     """``n`` joint vectors of handle positions drawn uniformly in a ball around the home pose
     (inside the usable workspace), through the IK."""
-    from delta_gym.operator import usable_positions
+    from delta_gym.operator import usable_points_in_ball
 
     rng = np.random.default_rng(seed)
     home = forward_kinematics(np.zeros(3), params)
-    out = []
-    while len(out) < n:
-        d = rng.normal(size=(4 * n, 3))
-        d *= (radius_m * rng.uniform(size=(4 * n, 1)) ** (1 / 3)) / np.linalg.norm(d, axis=1, keepdims=True)
-        pts = home + d
-        out.extend(pts[usable_positions(pts, params)])
-    return inverse_kinematics(np.array(out[:n]), params)
+    pts = usable_points_in_ball(rng, home, radius_m, n, params, batch=4 * n)
+    return inverse_kinematics(pts, params)
 
 
 @dataclass
