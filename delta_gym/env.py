@@ -263,7 +263,6 @@ class DeltaHapticEnv(gym.Env):
         self.alpha_filter.reset(a)
         self.pos_filter.reset(self._encoder_fk(a))
         self._sense()
-        self._steps = 0
         info = {"start_m": episode.start_m.copy(), "task": self.task.name, "compensator": self.compensator_name}
         if self.randomize:
             info["dynamics"] = dict(self._dynamics)
@@ -299,7 +298,7 @@ class DeltaHapticEnv(gym.Env):
                 if self.operator:
                     sim.apply_handle_force(f_hand)
                 sim.step_fast(tau)
-                saturated |= bool(sim._saturated.any())
+                saturated |= bool(sim.saturated.any())
                 f_felt = -f_hand
                 e = f_felt - self._f_des
                 e2 = float(e @ e)
@@ -312,7 +311,6 @@ class DeltaHapticEnv(gym.Env):
                 self._sense()
         except SimulationError as exc:
             failure = f"simulation: {exc}"
-        self._steps += 1
         self._last_action = a
         mean_sq = err_sq / self.n_substeps
         reward = -min(mean_sq / self.force_scale_n**2, self.max_step_cost) - self.action_penalty * float(a @ a)

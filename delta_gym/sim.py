@@ -310,6 +310,11 @@ class DeltaSim:
         return self._alpha
 
     @property
+    def saturated(self) -> np.ndarray:
+        """Per joint: the last step's command was clipped at the drive's limit."""
+        return self._saturated
+
+    @property
     def alpha_dot_radps(self) -> np.ndarray:
         return self._alpha_dot
 
