@@ -1,9 +1,9 @@
 """delta_gym: simulator and learning benchmark for cable-driven delta haptic devices."""
 
 from delta_gym.errors import DeltaInputError, SimulationError, SingularPoseError, UnreachablePoseError
-from delta_gym.kinematics import forward_kinematics, inverse_kinematics, jacobian, passive_angles
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
-from delta_gym.statics import GravityCompensator, LumpedMasses
+from delta_gym.model.kinematics import forward_kinematics, inverse_kinematics, jacobian, passive_angles
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import GravityCompensator, LumpedMasses
 
 __all__ = [
     "DEFAULT_PARAMS",
@@ -22,6 +22,6 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
-from delta_gym.registration import ENV_IDS, register_envs  # noqa: E402
+from delta_gym.envs.registration import ENV_IDS, register_envs  # noqa: E402
 
 register_envs()

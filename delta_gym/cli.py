@@ -2,16 +2,16 @@
 
 To add a subcommand, write ``def cmd_name(args) -> int`` (import heavy modules inside it, so that
 ``delta-gym --help`` stays fast), and a ``def add_name(subparsers)`` that builds its parser and calls
-``set_defaults(func=cmd_name)``; then list the adder in ``SUBCOMMANDS``.
+``set_defaults(func=cmd_name)``; then list the adder in ``SUBCOMMANDS``. Commands compute through the
+lower layers and print, plot and write through ``delta_gym.report``.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
+import json
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 DEFAULT_OUT_ROOT = Path("out")
@@ -26,22 +26,18 @@ def _add_out(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<subcommand>)")
 
 
-@contextlib.contextmanager
-def c_stdout_to_stderr(active: bool = True) -> Iterator[None]:
-    """Send everything written to file descriptor 1 (also by C code: PyBullet prints its URDF
-    warnings there) to stderr while active, so that ``--json -`` leaves clean JSON on stdout."""
-    if not active:
-        yield
+def _write_json(data: dict, json_path: str | None, console) -> None:
+    """Write ``data`` to ``json_path`` ('-': stdout), if given."""
+    if json_path is None:
         return
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
+    text = json.dumps(data, indent=2)
+    if json_path == "-":
+        sys.stdout.write(text + "\n")
+        return
+    path = Path(json_path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text + "\n")
+    console.print(f"wrote {path}")
 
 
 # --- workspace -----------------------------------------------------------------------------------
@@ -49,57 +45,22 @@ def c_stdout_to_stderr(active: bool = True) -> Iterator[None]:
 
 def cmd_workspace(args: argparse.Namespace) -> int:
     """Sweep the workspace, save the figures and print the summary table."""
-    import json
-
-    from rich.console import Console
-    from rich.table import Table
-
-    from delta_gym.workspace import DEFAULT_JOINT_RESOLUTION, compute_workspace, save_workspace_figures
+    from delta_gym.model.workspace import DEFAULT_JOINT_RESOLUTION, compute_workspace
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.workspace import save_workspace_figures, workspace_table
 
     out = _out_dir(args)
     res = args.resolution or DEFAULT_JOINT_RESOLUTION
-    result = compute_workspace(
-        joint_resolution=res,
-        grid_resolution=args.grid_resolution or max(8, round(1.125 * res)),
-        progress=not args.no_progress,
-    )
+    with rich_progress(not args.no_progress) as progress:
+        result = compute_workspace(
+            joint_resolution=res, grid_resolution=args.grid_resolution or max(8, round(1.125 * res)), progress=progress
+        )
     files = save_workspace_figures(result, out)
-    summary = result.summary()
-    (out / "workspace.json").write_text(json.dumps(summary, indent=2))
-
-    table = Table(title=f"Usable workspace (joints {res}^3, cell {summary['cell_size_mm']:.2f} mm)")
-    table.add_column("quantity")
-    table.add_column("value", justify="right")
-    rows = [
-        ("volume", f"{result.volume_cm3:,.0f} cm^3"),
-        ("home position (alpha = 0)", f"x = {summary['home_x_mm']:.1f} mm, cond(J) = {result.home_condition:.3f}"),
-        ("cube centred on home, edge", f"{summary['cube_edge_mm']:.1f} mm"),
-        ("sphere centred on home, radius", f"{summary['sphere_radius_mm']:.1f} mm"),
-        (
-            "best cube on the X axis, edge",
-            f"{summary['axis_cube_edge_mm']:.1f} mm at x = {summary['axis_cube_center_x_mm']:.0f} mm",
-        ),
-        (
-            "best sphere on the X axis, radius",
-            f"{summary['axis_sphere_radius_mm']:.1f} mm at x = {summary['axis_sphere_center_x_mm']:.0f} mm",
-        ),
-        ("bounding box x", f"{summary['bbox_x_min_mm']:.0f} .. {summary['bbox_x_max_mm']:.0f} mm"),
-        ("bounding box y", f"{summary['bbox_y_min_mm']:.0f} .. {summary['bbox_y_max_mm']:.0f} mm"),
-        ("bounding box z", f"{summary['bbox_z_min_mm']:.0f} .. {summary['bbox_z_max_mm']:.0f} mm"),
-        (
-            "cond(J) min / median / max",
-            f"{result.condition_min:.2f} / {result.condition_median:.2f} / {result.condition_max:.2f}",
-        ),
-    ]
-    fractions = result.well_conditioned_fraction.items()
-    rows += [(f"volume fraction cond(J) < {t:g}", f"{100 * f:.1f} %") for t, f in fractions]
-    rows.append(("joint-sweep poses usable", f"{100 * result.sweep_fraction_usable:.1f} %"))
-    for name, value in rows:
-        table.add_row(name, value)
-    console = Console()
-    console.print(table)
+    (out / "workspace.json").write_text(json.dumps(result.summary(), indent=2))
+    con = console()
+    con.print(workspace_table(result, res))
     for path in [*files.values(), out / "workspace.json"]:
-        console.print(f"wrote {path}")
+        con.print(f"wrote {path}")
     return 0
 
 
@@ -122,24 +83,14 @@ def add_workspace(sub: argparse._SubParsersAction) -> None:
 
 def cmd_paper(args: argparse.Namespace) -> int:
     """Analytic torques of the paper's Figs. 7-9: CSV, one PNG per force, printed at 0 and 10 deg."""
-    from rich.console import Console
-    from rich.table import Table
+    from delta_gym.report.console import console
+    from delta_gym.report.paper import paper_table, write_paper
 
-    from delta_gym.paper import PAPER_ALPHA_RANGE_DEG, PAPER_FORCES_N, run_paper, table_at
-
-    out = _out_dir(args)
-    torques, files = run_paper(out)
-    table = Table(title="Gravity-compensation torques, alpha_1 = alpha_2 = alpha_3, F = [0, 0, F] on the hand")
-    for col in ("F (N)", "alpha (deg)", "tau1 (N m)", "tau2 (N m)", "tau3 (N m)"):
-        table.add_column(col, justify="right")
-    for force in PAPER_FORCES_N:
-        for alpha in PAPER_ALPHA_RANGE_DEG:
-            tau = table_at(torques, force, alpha)
-            table.add_row(f"{force:g}", f"{alpha:g}", *(f"{t:+.4f}" for t in tau))
-    console = Console()
-    console.print(table)
+    torques, files = write_paper(_out_dir(args))
+    con = console()
+    con.print(paper_table(torques))
     for path in files.values():
-        console.print(f"wrote {path}")
+        con.print(f"wrote {path}")
     return 0
 
 
@@ -154,9 +105,19 @@ def add_paper(sub: argparse._SubParsersAction) -> None:
 
 def cmd_bench_model(args: argparse.Namespace) -> int:
     """Speed and accuracy of the analytic model."""
-    from delta_gym.bench_model import main as bench_main
+    from delta_gym.bench.model_speed import ModelBenchConfig, as_json, run_model_benchmark
+    from delta_gym.report.console import console
+    from delta_gym.report.speed import model_speed_table
 
-    bench_main(quick=args.quick, json_path=args.json)
+    config = ModelBenchConfig.quick() if args.quick else ModelBenchConfig()
+    results = run_model_benchmark(config)
+    con = console()
+    con.print(
+        model_speed_table(
+            results, "delta_gym model benchmark" + (" (quick: timings not representative)" if args.quick else "")
+        )
+    )
+    _write_json(as_json(results, config), args.json, con)
     return 0
 
 
@@ -188,9 +149,9 @@ def cmd_urdf(args: argparse.Namespace) -> int:
     """Write delta.urdf and delta_closures.json for the default (or overridden) geometry."""
     from rich.console import Console
 
-    from delta_gym.description import write_description
+    from delta_gym.device.description import write_description
     from delta_gym.errors import DeltaInputError
-    from delta_gym.params import DEFAULT_PARAMS
+    from delta_gym.model.params import DEFAULT_PARAMS
 
     changes = {name: getattr(args, name) for name, _ in URDF_OVERRIDES if getattr(args, name) is not None}
     console = Console()
@@ -218,64 +179,22 @@ def add_urdf(sub: argparse._SubParsersAction) -> None:
 # --- validate ------------------------------------------------------------------------------------
 
 
-def validation_table(result: dict):
-    """A rich Table of the figures of ``delta_gym.validate.run_validation``."""
-    from rich.table import Table
-
-    c, s, w = result["closure"], result["statics"], result["workspace_gap_nm"]
-    table = Table(title="PyBullet device against the analytic model (friction-free drive)")
-    table.add_column("check")
-    table.add_column("value", justify="right")
-    table.add_row(
-        f"loop closure in fast motion ({c['duration_s']:g} s)",
-        f"max {1e3 * c['max_closure_error_m']:.4f} mm, median {1e3 * c['median_closure_error_m']:.4f} mm",
-    )
-    table.add_row("  max handle speed", f"{c['max_handle_speed_mps']:.2f} m/s")
-    table.add_row(
-        f"static holding vs gravity_torque_truth ({s['n_poses']} poses)",
-        f"max {1e3 * s['max_error_nm']:.4f} mN m, median {1e3 * s['median_error_nm']:.4f} mN m",
-    )
-    table.add_row("  paper compensator vs truth at those poses", f"max {1e3 * s['max_truth_vs_analytic_nm']:.2f} mN m")
-    for force, per_joint in result["paper_max_diff_per_joint_nm"].items():
-        fig = {"0": 7, "3": 8, "5": 9}.get(force)
-        label = f"Fig. {fig}" if fig else "analytic vs simulated"
-        table.add_row(
-            f"{label}, F = {force} N: largest |analytic - simulated|",
-            " / ".join(f"{1e3 * v:.2f}" for v in per_joint) + " mN m (joints 1/2/3)",
-        )
-    table.add_row(
-        "workspace gap: compensator - truth (model)",
-        f"max {1e3 * w['model_max_abs']:.2f} mN m, median {1e3 * w['model_median_abs']:.2f} mN m",
-    )
-    table.add_row("workspace gap: compensator - simulated holding", f"max {1e3 * w['sim_max_abs']:.2f} mN m")
-    return table
-
-
 def cmd_validate(args: argparse.Namespace) -> int:
-    """Run delta_gym.validate.run_validation, print its figures, write its files."""
-    import json
-
-    from rich.console import Console
-
-    from delta_gym.validate import run_validation
+    """Validate the simulated device against the analytic model, print its figures, write its files."""
+    from delta_gym.device.validation import run_validation
+    from delta_gym.report.console import c_stdout_to_stderr, console, rich_progress
+    from delta_gym.report.validation import validation_table, write_validation
 
     to_stdout = args.json == "-"
-    console = Console(stderr=to_stdout)
-    with c_stdout_to_stderr(to_stdout):
-        result = run_validation(_out_dir(args), quick=args.quick, progress=not args.no_progress)
-    console.print(validation_table(result))
-    for path in result["files"]:
-        console.print(f"wrote {path}")
-    console.print(f"wrote {_out_dir(args) / 'validation.json'}")
-    if args.json is not None:
-        text = json.dumps(result, indent=2)
-        if to_stdout:
-            sys.stdout.write(text + "\n")
-        else:
-            path = Path(args.json)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text + "\n")
-            console.print(f"wrote {path}")
+    con = console(stderr=to_stdout)
+    with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=to_stdout) as progress:
+        result = run_validation(quick=args.quick, progress=progress)
+    summary = write_validation(result, _out_dir(args))
+    con.print(validation_table(summary))
+    for path in summary["files"]:
+        con.print(f"wrote {path}")
+    con.print(f"wrote {_out_dir(args) / 'validation.json'}")
+    _write_json(summary, args.json, con)
     return 0
 
 
@@ -292,10 +211,21 @@ def add_validate(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_bench_sim(args: argparse.Namespace) -> int:
-    """Speed of the PyBullet device and the solver's accuracy-versus-speed trade-off."""
-    from delta_gym.bench_sim import main as bench_main
+    """Speed of the PyBullet device and the solver's accuracy-versus-speed trade-off; ``--json -``
+    writes the JSON to stdout (the tables then go to stderr)."""
+    from delta_gym.bench.sim_speed import BenchSimConfig, as_json, run_sim_benchmark
+    from delta_gym.report.console import c_stdout_to_stderr, console, rich_progress
+    from delta_gym.report.speed import sim_speed_tables
 
-    bench_main(quick=args.quick, json_path=args.json, progress=not args.no_progress)
+    config = BenchSimConfig.quick() if args.quick else BenchSimConfig()
+    to_stdout = args.json == "-"
+    with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=True) as progress:
+        result = run_sim_benchmark(config, progress=progress)
+    con = console(stderr=to_stdout, width=None if (sys.stderr if to_stdout else sys.stdout).isatty() else 130)
+    title = "delta_gym simulation benchmark" + (" (quick: not representative)" if args.quick else "")
+    for table in sim_speed_tables(result, title):
+        con.print(table)
+    _write_json(as_json(result), args.json, con)
     return 0
 
 
@@ -312,30 +242,16 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Record static holding data on the simulated device and identify the lumped masses."""
-    from rich.console import Console
-    from rich.table import Table
+    from delta_gym.device.calibration import calibrate
+    from delta_gym.report.calibration import calibration_table
+    from delta_gym.report.console import console, rich_progress
 
-    from delta_gym.calibration import calibrate, write_calibration
-
-    with c_stdout_to_stderr(False):
-        result = calibrate(n_poses=args.poses, seed=args.seed, progress=not args.no_progress)
-    path = write_calibration(
-        result, Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json"
-    )
-    rms = 1e3 * result.residual_rms_nm
-    table = Table(title=f"Lumped masses from {result.n_poses} holding poses (residual {rms:.1f} mN m RMS)")
-    for col in ("parameter", "paper (2/3-1/3)", "calibrated", "exact split"):
-        table.add_column(col, justify="right")
-    for field, label in (
-        ("disk_moment_kgm", "m_disk r (kg m)"),
-        ("upper_mass_kg", "mass at B_i (kg)"),
-        ("lower_mass_kg", "mass at P (kg)"),
-    ):
-        table.add_row(
-            label, *(f"{getattr(m, field):.5f}" for m in (result.paper_masses, result.masses, result.exact_masses))
-        )
-    Console().print(table)
-    Console().print(f"wrote {path} (use it with compensator='calibrated', calibration='{path}')")
+    with rich_progress(not args.no_progress) as progress:
+        result = calibrate(n_poses=args.poses, seed=args.seed, progress=progress)
+    path = result.write(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json")
+    con = console()
+    con.print(calibration_table(result))
+    con.print(f"wrote {path} (use it with compensator='calibrated', calibration='{path}')")
     return 0
 
 
@@ -355,12 +271,16 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """The compensation-quality benchmark over every controller."""
-    from delta_gym.benchmark import BenchConfig, run_benchmark
+    from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
+    from delta_gym.report.benchmark import benchmark_table, write_benchmark
+    from delta_gym.report.console import console, rich_progress
 
     cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
     out = _out_dir(args)
-    with c_stdout_to_stderr(False):
-        run_benchmark(out, cfg, policy=args.policy, calibration=args.calibration, progress=not args.no_progress)
+    with rich_progress(not args.no_progress) as progress:
+        results = run_compensation_benchmark(cfg, policy=args.policy, calibration=args.calibration, progress=progress)
+    console().print(benchmark_table(results, cfg))
+    write_benchmark(results, cfg, out)
     print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark_bars.png, benchmark_timeseries.png")
     return 0
 
@@ -381,9 +301,14 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
 
 def cmd_bench_env(args: argparse.Namespace) -> int:
     """Control steps per second of each env and its overhead against the bare simulation."""
-    from delta_gym.bench_env import main as bench_main
+    from delta_gym.bench.env_speed import run_env_benchmark
+    from delta_gym.report.console import console
+    from delta_gym.report.speed import env_speed_table
 
-    bench_main(steps=args.steps, json_path=args.json)
+    result = run_env_benchmark(steps=args.steps)
+    con = console()
+    con.print(env_speed_table(result))
+    _write_json(result, args.json, con)
     return 0
 
 

@@ -17,6 +17,10 @@ class SingularPoseError(DeltaInputError):
     """A pose at (or numerically at) a singularity, where the Jacobian is not defined."""
 
 
+class MotionGenerationError(DeltaInputError):
+    """No usable target was found: the start is at the workspace edge or the ranges are too tight."""
+
+
 class SimulationError(RuntimeError):
     """The physics simulation blew up (NaN state) or a loop came apart."""
 

@@ -3,16 +3,17 @@
 import numpy as np
 import pytest
 
-from delta_gym import benchmark
-from delta_gym.benchmark import STIFF_HAND, BenchConfig, evaluate_controller, grid_points, run_episode
-from delta_gym.calibration import fit_lumped_masses
-from delta_gym.controllers import StaticController
-from delta_gym.drive import DriveParams
-from delta_gym.env import DeltaHapticEnv
+from delta_gym.bench import compensation as benchmark
+from delta_gym.bench.compensation import STIFF_HAND, BenchConfig, evaluate_controller, grid_points, run_episode
+from delta_gym.control import StaticController
+from delta_gym.device.calibration import fit_lumped_masses
+from delta_gym.device.drive import DriveParams
+from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
-from delta_gym.kinematics import inverse_kinematics
-from delta_gym.statics import GravityCompensator, LumpedMasses
-from delta_gym.tasks import WORKSPACE_CENTRE_M, FixedPointTask
+from delta_gym.model.kinematics import inverse_kinematics
+from delta_gym.model.statics import GravityCompensator, LumpedMasses
+from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask
+from delta_gym.report.benchmark import TABLE_COLUMNS
 
 # Two opposite corners and the centre of the default 3x3x3 static grid.
 POINTS = grid_points(BenchConfig())[[0, 13, 26]]
@@ -74,7 +75,7 @@ def test_analytic_statics_are_in_between():
 def test_evaluate_controller_quick():
     res = evaluate_controller(StaticController("exact", "exact-statics"), BenchConfig.quick())
     assert res["controller"] == "exact-statics" and res["compensator"] == "exact"
-    keys = [k for k, _ in benchmark.TABLE_COLUMNS]
+    keys = [k for k, _ in TABLE_COLUMNS]
     for k in keys:
         assert k in res and np.isfinite(res[k]), k
     assert res["static_force_max_n"] < 0.05

@@ -6,16 +6,9 @@ import numpy as np
 import pytest
 
 from delta_gym import cli
-from delta_gym.paper import (
-    PAPER_FORCES_N,
-    TABLE_COLUMNS,
-    plot_paper_figures,
-    read_table_csv,
-    table_at,
-    torque_table,
-    write_table_csv,
-)
-from delta_gym.statics import GravityCompensator
+from delta_gym.model.paper import PAPER_FORCES_N, TABLE_COLUMNS, table_at, torque_table
+from delta_gym.model.statics import GravityCompensator
+from delta_gym.report.paper import plot_paper_figures, read_table_csv, write_table_csv
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +37,7 @@ def test_matches_compensator(table):
 
 def test_force_along_plus_z_adds_jt_f(table):
     """The force term is linear in F: tau(F) - tau(0) = J^T [0, 0, F]."""
-    from delta_gym.kinematics import jacobian
+    from delta_gym.model.kinematics import jacobian
 
     jz = jacobian(np.zeros(3))[2]  # dz/dalpha_i: row of J for z
     assert np.allclose(table_at(table, 3.0, 0.0) - table_at(table, 0.0, 0.0), 3.0 * jz, atol=1e-12)

@@ -5,12 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from delta_gym.controllers import COMPENSATORS, StaticController, load_calibration, make_compensator
-from delta_gym.drive import DriveParams
+from delta_gym.control import FeedforwardController, StaticController
+from delta_gym.device.drive import DriveParams
+from delta_gym.device.sim import DeltaSim
+from delta_gym.envs.observation import ObservationLayout
 from delta_gym.errors import DeltaInputError
-from delta_gym.kinematics import inverse_kinematics, jacobian
-from delta_gym.sim import DeltaSim
-from delta_gym.statics import GravityCompensator, LumpedMasses
+from delta_gym.model.kinematics import inverse_kinematics, jacobian
+from delta_gym.model.statics import COMPENSATORS, GravityCompensator, LumpedMasses, load_calibration, make_compensator
 
 # Three poses around the workspace centre, off the symmetric ones: three different joint loads.
 POSES = inverse_kinematics(np.array([[0.22, 0.0, 0.0], [0.19, -0.03, 0.04], [0.25, 0.035, -0.03]]))
@@ -102,17 +103,16 @@ def test_static_controller_acts_zero(name):
 
 
 def test_feedforward_controller_friction_and_inertia():
-    from delta_gym.controllers import FeedforwardController
-
     ctrl = FeedforwardController()
-    obs = np.zeros(24, dtype=np.float32)
-    obs[0:3] = [0.3, 0.2, 0.4]
+    layout = ObservationLayout(DriveParams().joint_torque_limit_nm)
+    obs = layout.zeros()
+    obs[layout.slices["alpha_rad"]] = [0.3, 0.2, 0.4]
     assert np.array_equal(ctrl.act(obs), np.zeros(3, dtype=np.float32))  # at rest: nothing to feed forward
     moving = obs.copy()
-    moving[3:6] = [2.0, -2.0, 0.0]  # rad/s
+    moving[layout.slices["alpha_dot_radps"]] = [2.0, -2.0, 0.0]  # rad/s
     a = ctrl.act(moving)
     assert a[0] > 0 and a[1] < 0 and abs(a[2]) < 1e-6  # friction is compensated along the motion
     accel = obs.copy()
-    accel[6:9] = [0.5, 0.0, 0.0]  # 0.01 x 50 rad/s^2
+    accel[layout.slices["alpha_ddot_radps2"]] = [0.5, 0.0, 0.0]  # 0.01 x 50 rad/s^2
     b = ctrl.act(accel)
     assert b[0] > 0 and np.all(np.abs(b) <= 1.0)

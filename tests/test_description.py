@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delta_gym.description import (
+from delta_gym.device.description import (
     CLOSURES_NAME,
     SLIDER_MASS_KG,
     URDF_NAME,
@@ -26,11 +26,11 @@ from delta_gym.description import (
     urdf_text,
     write_description,
 )
-from delta_gym.drive import DriveParams
-from delta_gym.kinematics import forward_kinematics
-from delta_gym.params import DEFAULT_PARAMS
-from delta_gym.sim import DeltaSim
-from delta_gym.validate import random_workspace_poses
+from delta_gym.device.drive import DriveParams
+from delta_gym.device.sim import DeltaSim
+from delta_gym.device.validation import random_workspace_poses
+from delta_gym.model.kinematics import forward_kinematics
+from delta_gym.model.params import DEFAULT_PARAMS
 
 REPO = Path(__file__).resolve().parents[1]
 TABLE2 = {"disk": 0.255, "long": 0.0338, "short": 0.0085, "platform": 0.7688}
@@ -197,8 +197,8 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
         import sys
         from pathlib import Path
         import delta_gym
-        from delta_gym.description import packaged_description
-        from delta_gym.sim import DeltaSim
+        from delta_gym.device.description import packaged_description
+        from delta_gym.device.sim import DeltaSim
         site = Path(sys.argv[1]).resolve()
         assert site in Path(delta_gym.__file__).resolve().parents, delta_gym.__file__
         path, closures = packaged_description()

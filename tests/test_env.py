@@ -15,10 +15,12 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.utils.passive_env_checker import env_render_passive_checker
 
 import delta_gym
-from delta_gym.env import RANDOMIZATION, DeltaHapticEnv
+from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.envs.observation import ObservationLayout
+from delta_gym.envs.randomization import RANDOMIZATION
+from delta_gym.envs.registration import ENV_IDS, MAX_EPISODE_STEPS
 from delta_gym.errors import DeltaInputError
-from delta_gym.registration import ENV_IDS, MAX_EPISODE_STEPS
-from delta_gym.statics import GravityCompensator
+from delta_gym.model.statics import GravityCompensator
 
 INFO_KEYS = (
     "felt_force_n",
@@ -28,8 +30,20 @@ INFO_KEYS = (
     "total_torque_nm",
     "torque_limit_hit",
 )
-# The observation layout of DeltaHapticEnv._observation (24 values without the force sensor).
-ALPHA, ALPHA_DOT, ACCEL, POS, VEL, TAU, F_DES, LAST_ACTION = (slice(3 * k, 3 * k + 3) for k in range(8))
+# The observation layout, by name (the same slices with and without the force sensor).
+_SLICES = ObservationLayout(1.0, force_sensor=True).slices
+ALPHA, POS, VEL, TAU, F_DES, LAST_ACTION, HAND = (
+    _SLICES[name]
+    for name in (
+        "alpha_rad",
+        "handle_pos_m",
+        "handle_vel_mps",
+        "compensator_torque_nm",
+        "f_des_n",
+        "last_action",
+        "hand_force_n",
+    )
+)
 
 
 def _make(env_id: str, **kwargs) -> gym.Env:
@@ -265,7 +279,7 @@ def test_force_sensor_adds_the_hand_force():
         assert obs.shape == (27,) and env.observation_space.shape == (27,)
         obs, *_, info = env.step(np.zeros(3))
         # the measured hand force is the force on the handle: minus the felt force
-        assert np.array_equal(obs[24:27], (-info["felt_force_n"]).astype(np.float32))
+        assert np.array_equal(obs[HAND], (-info["felt_force_n"]).astype(np.float32))
     finally:
         env.close()
 
@@ -456,7 +470,7 @@ def test_huge_residual_terminates_with_failure():
         assert term and not trunc
         assert steps < MAX_EPISODE_STEPS
         assert isinstance(info.get("failure"), str) and info["failure"]
-        assert reward < -env.unwrapped.failure_penalty
+        assert reward < -env.unwrapped.reward.failure_penalty
         assert np.isfinite(obs).all() and env.observation_space.contains(obs)
     finally:
         env.close()

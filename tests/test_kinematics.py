@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from delta_gym import DeltaInputError, DeltaParams, SingularPoseError, UnreachablePoseError
-from delta_gym.kinematics import (
+from delta_gym.model.kinematics import (
     forward_kinematics,
     forward_kinematics_masked,
     inverse_kinematics,
@@ -47,7 +47,7 @@ def test_fk_ik_roundtrip_10000():
 
 
 def test_fk_satisfies_limb_constraints():
-    from delta_gym.kinematics import elbow_points
+    from delta_gym.model.kinematics import elbow_points
 
     alpha = random_working_poses(1000, seed=1)
     pos = forward_kinematics(alpha)
@@ -80,7 +80,7 @@ def test_passive_angles_rebuild_the_bars():
     p = DeltaParams()
     alpha = random_working_poses(200, seed=4)
     beta, gamma = passive_angles(alpha)
-    from delta_gym.kinematics import _to_world, elbow_points
+    from delta_gym.model.kinematics import _to_world, elbow_points
 
     local = p.bar_length_m * np.stack([np.sin(beta) * np.sin(gamma), np.cos(gamma), np.cos(beta) * np.sin(gamma)], -1)
     rebuilt = elbow_points(alpha) + _to_world(local)

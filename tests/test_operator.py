@@ -6,19 +6,17 @@ import numpy as np
 import pytest
 
 from delta_gym import DeltaInputError
-from delta_gym.kinematics import forward_kinematics
-from delta_gym.operator import (
+from delta_gym.errors import MotionGenerationError
+from delta_gym.model.kinematics import forward_kinematics
+from delta_gym.model.trajectory import (
     MIN_JERK_PEAK_SPEED_FACTOR,
     SLOW_FAST_SPLIT_MPS,
-    ArmParams,
     MinimumJerkPath,
-    MotionGenerationError,
-    OperatorHand,
     hold_motion,
     reaching_motion,
-    usable_positions,
-    usable_segments,
 )
+from delta_gym.model.workspace import safe_positions, safe_segments
+from delta_gym.operator.hand import ArmParams, OperatorHand
 
 HOME = forward_kinematics([0.0, 0.0, 0.0])
 START = HOME + np.array([0.04, 0.0, 0.0])  # well inside the usable workspace
@@ -109,22 +107,22 @@ def test_path_bad_input():
 
 def test_usable_positions_mask():
     pts = np.array([HOME + [0.04, 0, 0], [-0.1, 0.0, 0.0], [0.16, 0.5, 0.0], HOME, HOME - [0.06, 0.0, 0.0]])
-    mask = usable_positions(pts)
+    mask = safe_positions(pts)
     assert mask.shape == (5,)
     np.testing.assert_array_equal(mask, [True, False, False, True, False])  # the last one: disks past alpha_min
-    assert bool(usable_positions(START)) is True
-    assert usable_positions(np.tile(START, (2, 5, 1))).shape == (2, 5)
+    assert bool(safe_positions(START)) is True
+    assert safe_positions(np.tile(START, (2, 5, 1))).shape == (2, 5)
 
 
 def test_usable_segments_reject_crossing_outside():
     ends = np.array([START + [0.0, 0.05, 0.0], START + [0.0, 0.0, 0.5]])
-    np.testing.assert_array_equal(usable_segments(START, ends), [True, False])
+    np.testing.assert_array_equal(safe_segments(START, ends), [True, False])
 
 
 def assert_path_usable(path: MinimumJerkPath) -> None:
     wp = path.waypoints_m
-    assert usable_positions(wp).all()
-    assert all(usable_segments(wp[i], wp[i + 1][None])[0] for i in range(len(wp) - 1))
+    assert safe_positions(wp).all()
+    assert all(safe_segments(wp[i], wp[i + 1][None])[0] for i in range(len(wp) - 1))
 
 
 @pytest.mark.parametrize("speed", ["any", "slow", "fast"])
@@ -150,7 +148,7 @@ def test_reaching_motion_ranges_and_speed_class(speed):
         assert (v >= SLOW_FAST_SPLIT_MPS).all()
     # the path itself stays usable at every sampled time
     pos, _, _ = path.sample_many(np.linspace(0, path.duration_s, 400))
-    assert usable_positions(pos).all()
+    assert safe_positions(pos).all()
 
 
 def test_reaching_motion_is_reproducible():

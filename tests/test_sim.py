@@ -4,11 +4,11 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from delta_gym import validate
-from delta_gym.description import build_mechanism, link_frames
-from delta_gym.drive import DriveParams, Encoders
+from delta_gym.device import validation as validate
+from delta_gym.device.description import build_mechanism, link_frames
+from delta_gym.device.drive import DriveParams, Encoders
+from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.errors import DeltaInputError, SimulationError
-from delta_gym.sim import DeltaSim, SolverSettings
 
 POSE = np.array([0.2, -0.1, 0.35])  # off the symmetric home: three different joint loads
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from delta_gym import DeltaInputError, GravityCompensator, LumpedMasses, UnreachablePoseError
-from delta_gym.kinematics import jacobian
+from delta_gym.model.kinematics import jacobian
 from tests.test_kinematics import random_working_poses
 
 

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delta_gym.benchmark import run_episode
-from delta_gym.controllers import ResidualPolicyController
-from delta_gym.env import DeltaHapticEnv
+from delta_gym.bench.compensation import run_episode
+from delta_gym.control import ResidualPolicyController
+from delta_gym.envs.haptic_env import DeltaHapticEnv
 
 TRAIN_PY = Path(__file__).resolve().parents[1] / "training" / "train.py"
 # Small and fast: no evaluation or checkpoint during the run, a small replay buffer.

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from delta_gym import cli
-from delta_gym.description import closures_json, gravity_torque_truth, urdf_text
-from delta_gym.kinematics import jacobian
-from delta_gym.params import DEFAULT_PARAMS
-from delta_gym.validate import run_validation
+from delta_gym.device.description import closures_json, gravity_torque_truth, urdf_text
+from delta_gym.device.validation import run_validation
+from delta_gym.model.kinematics import jacobian
+from delta_gym.model.params import DEFAULT_PARAMS
+from delta_gym.report.validation import write_validation
 
 FILES = (
     "figs7-9_analytic_vs_pybullet.csv",
@@ -23,7 +24,7 @@ FILES = (
 
 
 def test_run_validation_quick(tmp_path):
-    result = run_validation(tmp_path, quick=True, progress=False)
+    result = write_validation(run_validation(quick=True), tmp_path)
     for name in FILES:
         assert (tmp_path / name).is_file() and (tmp_path / name).stat().st_size > 0, name
     assert json.loads((tmp_path / "validation.json").read_text()) == json.loads(json.dumps(result))

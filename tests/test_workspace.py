@@ -5,21 +5,21 @@ import math
 import numpy as np
 import pytest
 
-from delta_gym.kinematics import near_singularity, singularity_measures
-from delta_gym.params import DeltaParams
-from delta_gym.workspace import (
+from delta_gym.model.kinematics import near_singularity, singularity_measures
+from delta_gym.model.params import DeltaParams
+from delta_gym.model.workspace import (
     WorkspaceResult,
     compute_workspace,
     home_position,
-    save_workspace_figures,
     usable_alpha,
     usable_positions,
 )
+from delta_gym.report.workspace import save_workspace_figures
 
 
 @pytest.fixture(scope="module")
 def result() -> WorkspaceResult:
-    return compute_workspace(joint_resolution=24, grid_resolution=32, progress=False)
+    return compute_workspace(joint_resolution=24, grid_resolution=32)
 
 
 def rot_x(angle_rad: float) -> np.ndarray:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from delta_gym import DeltaInputError
-from delta_gym.world import (
+from delta_gym.operator.world import (
     DEFAULT_WALL_DAMPING_NSPM,
     DEFAULT_WALL_STIFFNESS_NPM,
     FreeSpace,

@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
     args = parser.parse_args(argv)
 
-    from delta_gym.benchmark import BenchConfig, run_benchmark
+    from delta_gym.bench.compensation import BenchConfig, run_benchmark
 
     policy = Path(args.policy)
     out = Path(args.out) if args.out else policy.parent / "bench"

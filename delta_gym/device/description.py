@@ -42,8 +42,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from delta_gym.errors import as_vec3
-from delta_gym.kinematics import forward_kinematics, passive_angles
-from delta_gym.params import DEFAULT_PARAMS, LIMB_ANGLES_RAD, DeltaParams
+from delta_gym.model.kinematics import forward_kinematics, passive_angles
+from delta_gym.model.params import DEFAULT_PARAMS, LIMB_ANGLES_RAD, DeltaParams
 
 URDF_NAME = "delta.urdf"
 CLOSURES_NAME = "delta_closures.json"

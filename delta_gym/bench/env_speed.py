@@ -8,17 +8,14 @@ per physics step: encoder read-out and velocity estimates, FK, F_des, the compen
 
 from __future__ import annotations
 
-import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from delta_gym.registration import ENV_IDS
+from delta_gym.envs.registration import ENV_IDS
 
 
-def _time_env(env_id: str, steps: int, repeats: int) -> float:
+def _time_env(env_id: str, steps: int, repeats: int) -> tuple[float, int, float]:
     import gymnasium as gym
 
     env = gym.make(f"delta_gym:{env_id}")
@@ -40,7 +37,7 @@ def _time_env(env_id: str, steps: int, repeats: int) -> float:
 
 
 def _time_sim(n: int, repeats: int) -> float:
-    from delta_gym.sim import DeltaSim
+    from delta_gym.device.sim import DeltaSim
 
     sim = DeltaSim()
     tau = sim.gravity_torque_truth(np.zeros(3))
@@ -55,10 +52,8 @@ def _time_sim(n: int, repeats: int) -> float:
     return float(np.median(times))
 
 
-def main(steps: int = 400, repeats: int = 5, json_path: str | None = None) -> dict:
-    from rich.console import Console
-    from rich.table import Table
-
+def run_env_benchmark(steps: int = 400, repeats: int = 5) -> dict:
+    """Median control steps/s of every registered id, and its overhead over ``DeltaSim.step_fast``."""
     sim_step = _time_sim(steps * 10, repeats)
     rows = {}
     for env_id in ENV_IDS:
@@ -70,22 +65,4 @@ def main(steps: int = 400, repeats: int = 5, json_path: str | None = None) -> di
             "real_time_factor": (n_sub / 1000.0) / per_step,
             "overhead_ratio": per_step / (n_sub * sim_step),
         }
-    table = Table(
-        title=f"Env speed (median of {repeats} x {steps} control steps; bare sim {1 / sim_step:,.0f} steps/s)"
-    )
-    for col in ("env", "control steps/s", "physics steps/s", "x real time", "overhead vs sim", "analytic RMS N"):
-        table.add_column(col, justify="right")
-    for env_id, r in rows.items():
-        table.add_row(
-            env_id,
-            f"{r['control_steps_per_s']:.0f}",
-            f"{r['physics_steps_per_s']:,.0f}",
-            f"{r['real_time_factor']:.2f}",
-            f"{r['overhead_ratio']:.2f}",
-            f"{r['baseline_force_error_rms_n']:.3f}",
-        )
-    Console(width=None if sys.stdout.isatty() else 200).print(table)
-    result = {"sim_step_fast_steps_per_s": 1.0 / sim_step, "envs": rows}
-    if json_path:
-        Path(json_path).write_text(json.dumps(result, indent=2))
-    return result
+    return {"steps": steps, "repeats": repeats, "sim_step_fast_steps_per_s": 1.0 / sim_step, "envs": rows}

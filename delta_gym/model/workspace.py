@@ -22,18 +22,21 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from delta_gym.kinematics import (
+from delta_gym.errors import DeltaInputError, MotionGenerationError, as_vec3
+from delta_gym.model.kinematics import (
     SINGULAR_CONDITION,
     forward_kinematics,
     forward_kinematics_masked,
     inverse_kinematics_masked,
+    near_singularity,
     singularity_measures,
 )
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.progress import ProgressHook, report
 
 #: Joint-grid points per joint of the default sweep (64^3 = 262k poses).
 DEFAULT_JOINT_RESOLUTION = 64
@@ -49,6 +52,8 @@ ANGLE_TOL_RAD = math.radians(5.0)
 ROUNDTRIP_TOL_M = 1e-9
 #: Slack on the joint limits for IK round-off (the joint sweep samples the limits themselves).
 LIMIT_TOL_RAD = 1e-9
+#: Default margin kept from the joint limits by the points a motion may visit (rad).
+DEFAULT_MARGIN_RAD = math.radians(5.0)
 
 
 @dataclass(frozen=True)
@@ -286,7 +291,7 @@ def compute_workspace(
     grid_resolution: int = DEFAULT_GRID_RESOLUTION,
     condition_thresholds: Sequence[float] = DEFAULT_CONDITION_THRESHOLDS,
     paper_conditions: bool = True,
-    progress: bool = True,
+    progress: ProgressHook | None = None,
 ) -> WorkspaceResult:
     """Sweep the joints, grid the Cartesian space and measure the usable workspace.
 
@@ -294,40 +299,39 @@ def compute_workspace(
     from ``grid_resolution`` cells per axis over the point cloud's bounding box (padded by two cells):
     volume = (usable cells) * h^3. The inscribed cube and sphere centred on the home pose start from
     the nearest unusable cell of the grid and are refined by bisection to 0.1 mm on dense test points
-    of their surface and interior. ``progress`` shows a rich progress bar.
+    of their surface and interior. ``progress`` is told how far the sweep and the grid are.
     """
     if joint_resolution < 4 or grid_resolution < 4:
-        raise ValueError("joint_resolution and grid_resolution must be >= 4")
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+        raise DeltaInputError(
+            f"joint_resolution and grid_resolution must be >= 4, got {joint_resolution} and {grid_resolution}"
+        )
 
     g = np.linspace(params.alpha_min_rad, params.alpha_max_rad, joint_resolution)
     alpha_grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
     n_sweep = len(alpha_grid)
     home = home_position(params)
 
-    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed:,}/{task.total:,}"))
-    with Progress(*columns, TimeElapsedColumn(), disable=not progress, transient=False) as bar:
-        t_sweep = bar.add_task("joint sweep (FK)", total=n_sweep)
-        ok, pos, cond = _chunked(
-            lambda a: usable_alpha(a, params, paper_conditions), alpha_grid, lambda k: bar.advance(t_sweep, k)
-        )
-        points, alphas, conds = pos[ok], alpha_grid[ok], cond[ok]
-        if len(points) == 0:
-            raise ValueError("no usable pose in the joint sweep")
+    ok, pos, cond = _chunked(
+        lambda a: usable_alpha(a, params, paper_conditions), alpha_grid, _stage(progress, "joint sweep (FK)", n_sweep)
+    )
+    points, alphas, conds = pos[ok], alpha_grid[ok], cond[ok]
+    if len(points) == 0:
+        raise ValueError("no usable pose in the joint sweep")
 
-        lo, hi = points.min(axis=0), points.max(axis=0)
-        cell = float((hi - lo).max()) / (grid_resolution - 4)
-        # Cell centres on a lattice through the home pose (so the slices of the condition map pass
-        # through it), covering the cloud with two spare cells on each side.
-        axes = tuple(
-            h + cell * np.arange(np.floor((a - h) / cell) - 2, np.ceil((b - h) / cell) + 3)
-            for a, b, h in zip(lo, hi, home, strict=True)
-        )
-        cart = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        t_grid = bar.add_task("Cartesian grid (IK)", total=len(cart))
-        g_ok, _, g_cond = _chunked(
-            lambda p: usable_positions(p, params, paper_conditions), cart, lambda k: bar.advance(t_grid, k)
-        )
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cell = float((hi - lo).max()) / (grid_resolution - 4)
+    # Cell centres on a lattice through the home pose (so the slices of the condition map pass
+    # through it), covering the cloud with two spare cells on each side.
+    axes = tuple(
+        h + cell * np.arange(np.floor((a - h) / cell) - 2, np.ceil((b - h) / cell) + 3)
+        for a, b, h in zip(lo, hi, home, strict=True)
+    )
+    cart = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    g_ok, _, g_cond = _chunked(
+        lambda p: usable_positions(p, params, paper_conditions),
+        cart,
+        _stage(progress, "Cartesian grid (IK)", len(cart)),
+    )
 
     volume_cm3 = float(g_ok.sum()) * cell**3 * 1e6
     bad = cart[~g_ok] - home
@@ -381,123 +385,79 @@ def compute_workspace(
     )
 
 
-def _subsample(points: np.ndarray, max_points: int, seed: int = 0) -> np.ndarray:
-    if len(points) <= max_points:
-        return points
-    idx = np.random.default_rng(seed).choice(len(points), size=max_points, replace=False)
-    return points[idx]
+def _stage(progress: ProgressHook | None, stage: str, total: int) -> Callable[[int], None]:
+    """An ``advance(k)`` callback that reports a running count of ``stage`` to ``progress``."""
+    done = [0]
+    report(progress, stage, 0, total)
+
+    def advance(k: int) -> None:
+        done[0] += k
+        report(progress, stage, done[0], total)
+
+    return advance
 
 
-def _save_png(fig, path: str | Path, **kwargs) -> Path:
-    """Save a figure as a palette PNG (256 colours): a third of the size, no visible loss."""
-    import io
-
-    from PIL import Image
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", **kwargs)
-    buf.seek(0)
-    with Image.open(buf) as img:
-        img.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
-    return path
+# ----------------------------------------------------------------------------------------------
+# Points a motion may visit: the usable workspace with a margin from the joint limits
 
 
-def plot_workspace(result: WorkspaceResult, path: str | Path, max_points: int = 12_000) -> Path:
-    """The paper's Fig. 4: 3D view, front (Y-Z), top (X-Y) and side (X-Z) views of the point cloud, mm.
-
-    The points are coloured by x (distance from the base) so that the 3D shape reads on paper.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    pts = 1e3 * _subsample(result.points_m, max_points)
-    home = 1e3 * result.home_m
-    kw = {"s": 1.0, "c": pts[:, 0], "cmap": "viridis", "linewidths": 0, "rasterized": True}
-    fig = plt.figure(figsize=(10, 8.5), dpi=80)
-    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
-    ax3.scatter(pts[:, 0], pts[:, 1], pts[:, 2], **kw)
-    ax3.set(xlabel="X (mm)", ylabel="Y (mm)", zlabel="Z (mm)", title="(a) 3D workspace")
-    views = [
-        (2, (1, 2), "(b) front view (Y-Z)"),
-        (3, (0, 1), "(c) top view (X-Y)"),
-        (4, (0, 2), "(d) side view (X-Z)"),
-    ]
-    for slot, (i, j), title in views:
-        ax = fig.add_subplot(2, 2, slot)
-        ax.scatter(pts[:, i], pts[:, j], **kw)
-        ax.plot(home[i], home[j], "r+", ms=10, mew=2, label="home (alpha = 0)")
-        ax.set(xlabel=f"{'XYZ'[i]} (mm)", ylabel=f"{'XYZ'[j]} (mm)", title=title, aspect="equal")
-        ax.grid(alpha=0.3)
-    fig.axes[1].legend(loc="upper right", fontsize=8)
-    fig.suptitle(
-        f"Usable workspace (joint sweep {result.joint_resolution}^3 over "
-        f"[{math.degrees(result.params.alpha_min_rad):.0f}, {math.degrees(result.params.alpha_max_rad):.0f}] deg): "
-        f"{result.volume_cm3:.0f} cm^3"
+def safe_positions(
+    positions: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, margin_rad: float = DEFAULT_MARGIN_RAD
+) -> np.ndarray:
+    """Mask (...) of handle positions (..., 3) a motion may visit: reachable by the IK, every disk
+    angle inside [alpha_min + margin, alpha_max - margin], and not near a singularity
+    (``kinematics.near_singularity`` with its default tolerances). Never raises on bad positions
+    (only on bad shapes / NaN)."""
+    pos = as_vec3(positions, "positions")
+    with np.errstate(divide="ignore", invalid="ignore"):  # the IK divides by zero at x = 0 (masked out)
+        alpha, ok = inverse_kinematics_masked(pos, params)
+    safe = np.where(ok[..., None], alpha, 0.0)
+    ok &= (safe >= params.alpha_min_rad + margin_rad).all(axis=-1) & (safe <= params.alpha_max_rad - margin_rad).all(
+        axis=-1
     )
-    fig.tight_layout()
-    _save_png(fig, path)
-    plt.close(fig)
-    return Path(path)
+    safe = np.where(ok[..., None], safe, 0.0)
+    _, fk_ok = forward_kinematics_masked(safe, params)  # guards near_singularity, which needs a valid FK
+    ok &= fk_ok
+    safe = np.where(ok[..., None], safe, 0.0)
+    return ok & ~near_singularity(safe, params)
 
 
-def plot_condition_map(result: WorkspaceResult, path: str | Path) -> Path:
-    """cond(J) on three Cartesian slices through the home pose (x = x_home, z = 0, y = 0), mm.
-
-    White is outside the usable workspace; the contours mark the well-conditioned thresholds, and the
-    dashed outline is the inscribed cube (a square in each slice) and sphere (a circle).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Rectangle
-
-    ax_m = result.grid_axes_m
-    idx = [int(np.argmin(np.abs(a - h))) for a, h in zip(ax_m, result.home_m, strict=True)]
-    cond = result.grid_condition
-    slices = [
-        (cond[idx[0], :, :], (1, 2), f"front slice x = {1e3 * ax_m[0][idx[0]]:.0f} mm (Y-Z)"),
-        (cond[:, :, idx[2]], (0, 1), f"top slice z = {1e3 * ax_m[2][idx[2]]:.0f} mm (X-Y)"),
-        (cond[:, idx[1], :], (0, 2), f"side slice y = {1e3 * ax_m[1][idx[1]]:.0f} mm (X-Z)"),
-    ]
-    vmax = float(np.nanmax(cond))
-    thresholds = sorted(result.well_conditioned_fraction)
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5.6), dpi=90, layout="constrained")
-    image = None
-    for ax, (data, (i, j), title) in zip(axes, slices, strict=True):
-        xi, xj = 1e3 * ax_m[i], 1e3 * ax_m[j]
-        image = ax.pcolormesh(xi, xj, data.T, cmap="viridis_r", vmin=1.0, vmax=vmax, shading="nearest")
-        if np.isfinite(data).any():
-            cs = ax.contour(xi, xj, data.T, levels=thresholds, colors="w", linewidths=1.0)
-            ax.clabel(cs, fmt="%g", fontsize=8)
-        hi, hj = 1e3 * result.home_m[i], 1e3 * result.home_m[j]
-        half = 0.5e3 * result.cube_edge_m
-        rad = 1e3 * result.sphere_radius_m
-        ax.add_patch(Rectangle((hi - half, hj - half), 2 * half, 2 * half, fill=False, ec="r", ls="--"))
-        ax.add_patch(Circle((hi, hj), rad, fill=False, ec="orange", ls="--"))
-        ax.plot(hi, hj, "r+", ms=10, mew=2)
-        ax.set(xlabel=f"{'XYZ'[i]} (mm)", ylabel=f"{'XYZ'[j]} (mm)", title=title, aspect="equal")
-        ax.set(xlim=(xi[0], xi[-1]), ylim=(xj[0], xj[-1]))
-    fig.colorbar(image, ax=axes, shrink=0.85, label="cond(J)")
-    fracs = ", ".join(f"cond < {t:g}: {100 * f:.0f}%" for t, f in result.well_conditioned_fraction.items())
-    fig.suptitle(
-        f"Jacobian condition number on slices through the home pose (home: cond = {result.home_condition:.2f})\n"
-        f"usable volume fractions {fracs}; dashed: inscribed cube {1e3 * result.cube_edge_m:.0f} mm (red), "
-        f"sphere r = {1e3 * result.sphere_radius_m:.0f} mm (orange)"
-    )
-    _save_png(fig, path)
-    plt.close(fig)
-    return Path(path)
+def safe_points_in_ball(
+    rng: np.random.Generator,
+    centre_m: ArrayLike,
+    radius_m: float,
+    n: int,
+    params: DeltaParams = DEFAULT_PARAMS,
+    margin_rad: float = DEFAULT_MARGIN_RAD,
+    batch: int = 32,
+    max_batches: int = 1000,
+) -> np.ndarray:
+    """``n`` points (n, 3) drawn uniformly in the ball of ``radius_m`` around ``centre_m`` and kept
+    where ``safe_positions``; candidates come in batches of ``batch`` (rejection sampling)."""
+    centre = as_vec3(centre_m, "centre_m").reshape(3)
+    out: list[np.ndarray] = []
+    for _ in range(max_batches):
+        d = rng.normal(size=(batch, 3))
+        d *= radius_m * rng.uniform(size=(batch, 1)) ** (1 / 3) / np.linalg.norm(d, axis=1, keepdims=True)
+        pts = centre + d
+        out.extend(pts[safe_positions(pts, params, margin_rad)])
+        if len(out) >= n:
+            return np.array(out[:n])
+    raise MotionGenerationError(f"fewer than {n} usable points in {max_batches} batches around {centre}")
 
 
-def save_workspace_figures(result: WorkspaceResult, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``workspace.png`` (Fig. 4) and ``workspace_condition.png`` into ``out_dir``."""
-    out = Path(out_dir)
-    return {
-        "workspace": plot_workspace(result, out / "workspace.png"),
-        "condition": plot_condition_map(result, out / "workspace_condition.png"),
-    }
+def safe_segments(
+    start_m: ArrayLike,
+    ends_m: ArrayLike,
+    params: DeltaParams = DEFAULT_PARAMS,
+    margin_rad: float = DEFAULT_MARGIN_RAD,
+    n_checks: int = 8,
+) -> np.ndarray:
+    """Mask (...) of straight segments from ``start_m`` (broadcast against ``ends_m`` (..., 3)) whose
+    end and ``n_checks`` evenly spaced interior points are all ``safe_positions``. A minimum-jerk
+    reach stays on its straight segment, so this covers the whole reach."""
+    start = as_vec3(start_m, "start_m")
+    ends = as_vec3(ends_m, "ends_m")
+    frac = np.linspace(0.0, 1.0, n_checks + 2)[1:]  # interior points and the end
+    pts = start[..., None, :] + frac[:, None] * (ends - start)[..., None, :]
+    return safe_positions(pts, params, margin_rad).all(axis=-1)

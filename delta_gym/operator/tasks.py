@@ -12,17 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from delta_gym.operator import (
-    MinimumJerkPath,
-    MotionGenerationError,
-    SpeedClass,
-    hold_motion,
-    reaching_motion,
-    usable_points_in_ball,
-    usable_segments,
-)
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
-from delta_gym.world import FreeSpace, VirtualEnvironment, VirtualWall
+from delta_gym.errors import MotionGenerationError
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.trajectory import MinimumJerkPath, SpeedClass, hold_motion, reaching_motion
+from delta_gym.model.workspace import safe_points_in_ball, safe_segments
+from delta_gym.operator.world import FreeSpace, VirtualEnvironment, VirtualWall
 
 #: Centre of the region where episodes start: on the X axis, where a ball of 8 cm radius is usable.
 WORKSPACE_CENTRE_M = np.array([0.22, 0.0, 0.0])
@@ -46,7 +40,7 @@ def random_start(
 ) -> np.ndarray:
     """A usable point drawn uniformly in the ball of ``radius_m`` around WORKSPACE_CENTRE_M."""
     try:
-        return usable_points_in_ball(rng, WORKSPACE_CENTRE_M, radius_m, 1, params, TARGET_MARGIN_RAD, 32, 100)[0]
+        return safe_points_in_ball(rng, WORKSPACE_CENTRE_M, radius_m, 1, params, TARGET_MARGIN_RAD, 32, 100)[0]
     except MotionGenerationError as exc:
         raise MotionGenerationError("no usable start point found around the workspace centre") from exc
 
@@ -136,7 +130,7 @@ class WallTask(Task):
                 xy = here[:2] + rng.uniform(-0.01, 0.01, size=2)
                 z = wall_z - rng.uniform(*self.depth_m) if down else wall_z + rng.uniform(0.01, 0.02)
                 target = np.array([xy[0], xy[1], z])
-                if not usable_segments(here, target, self.params, TARGET_MARGIN_RAD):
+                if not safe_segments(here, target, self.params, TARGET_MARGIN_RAD):
                     ok = False
                     break
                 targets.append(target)
@@ -162,3 +156,7 @@ class FixedPointTask(Task):
 
     def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
         return Episode(self.point_m.copy(), MinimumJerkPath.hold(self.point_m, duration_s), FreeSpace())
+
+
+#: The tasks a ``DeltaHapticEnv`` accepts by name.
+TASKS: dict[str, type[Task]] = {"free": FreeSpaceTask, "hold": HoldTask, "wall": WallTask}

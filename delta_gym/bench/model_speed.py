@@ -1,8 +1,8 @@
 """Benchmark of the analytic model: speed of the compensator and kinematics, and their accuracy.
 
-Not a test: it measures and prints. Speed: the median time of one ``GravityCompensator.torque`` call
-on a single pose (timeit, many repeats), and the median of a few vectorised calls on 1,000,000 poses
-(after one warm-up call) for the compensator, FK, IK and the Jacobian. Accuracy: FK/IK round trip over
+Not a test: it measures (``delta-gym bench-model`` prints the table). Speed: the median time of one
+``GravityCompensator.torque`` call on a single pose (timeit, many repeats), and the median of a few
+vectorised calls on 1,000,000 poses (after one warm-up call) for the compensator, FK, IK and the Jacobian. Accuracy: FK/IK round trip over
 random working poses, the Jacobian against central finite differences of the FK, and the compensator
 against central finite differences of the lumped potential energy U(alpha). Targets (a 1 kHz haptic
 loop leaves well under a millisecond for the model): single pose <= 50 us, 1M poses <= 1 s.
@@ -10,16 +10,14 @@ loop leaves well under a millisecond for the model): single pose <= 50 us, 1M po
 
 from __future__ import annotations
 
-import json
 import statistics
 import timeit
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 
-from delta_gym.kinematics import (
+from delta_gym.model.kinematics import (
     forward_kinematics,
     forward_kinematics_masked,
     inverse_kinematics,
@@ -27,15 +25,15 @@ from delta_gym.kinematics import (
     near_singularity,
     singularity_measures,
 )
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
-from delta_gym.statics import GravityCompensator
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import GravityCompensator
 
 SINGLE_TARGET_US = 50.0
 BATCH_TARGET_S = 1.0
 
 
 @dataclass(frozen=True)
-class BenchConfig:
+class ModelBenchConfig:
     """Sizes of the benchmark; ``quick()`` is a seconds-long smoke run whose timings mean little."""
 
     batch_size: int = 1_000_000
@@ -47,7 +45,7 @@ class BenchConfig:
     seed: int = 0
 
     @classmethod
-    def quick(cls) -> BenchConfig:
+    def quick(cls) -> ModelBenchConfig:
         return cls(
             batch_size=20_000, batch_repeats=2, single_number=200, single_repeats=3, accuracy_poses=1_000, fd_poses=200
         )
@@ -94,7 +92,9 @@ def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
     return float((np.abs(a - b) / scale).max())
 
 
-def run_benchmark(config: BenchConfig = BenchConfig(), params: DeltaParams = DEFAULT_PARAMS) -> list[Measurement]:
+def run_model_benchmark(
+    config: ModelBenchConfig = ModelBenchConfig(), params: DeltaParams = DEFAULT_PARAMS
+) -> list[Measurement]:
     """Run every measurement and return them in display order."""
     comp = GravityCompensator(params)
     single = working_poses(1, params, config.seed)[0]
@@ -162,44 +162,6 @@ def run_benchmark(config: BenchConfig = BenchConfig(), params: DeltaParams = DEF
     return res
 
 
-def as_json(results: list[Measurement], config: BenchConfig) -> dict:
+def as_json(results: list[Measurement], config: ModelBenchConfig) -> dict:
     """A JSON-ready record of a run."""
     return {"config": asdict(config), "results": [asdict(m) | {"passed": m.passed} for m in results]}
-
-
-def print_results(results: list[Measurement], title: str = "delta_gym model benchmark") -> None:
-    """Print a rich table: measurement, value, unit, target, pass/fail."""
-    from rich.console import Console
-    from rich.table import Table
-
-    table = Table(title=title)
-    for col, justify in (
-        ("measurement", "left"),
-        ("value", "right"),
-        ("unit", "left"),
-        ("target", "right"),
-        ("", "left"),
-    ):
-        table.add_column(col, justify=justify)
-    for m in results:
-        value = f"{m.value:.3g}" if m.unit in ("rad", "m", "-", "N m") else f"{m.value:.3f}"
-        target = "" if m.target is None else f"<= {m.target:g}"
-        verdict = {None: "", True: "[green]ok[/]", False: "[red]slow[/]"}[m.passed]
-        table.add_row(m.name, value, m.unit, target, verdict)
-    Console().print(table)
-
-
-def main(quick: bool = False, json_path: str | Path | None = None) -> list[Measurement]:
-    """Run, print and optionally save the benchmark (``delta-gym bench-model``)."""
-    config = BenchConfig.quick() if quick else BenchConfig()
-    results = run_benchmark(config)
-    print_results(results, "delta_gym model benchmark" + (" (quick: timings not representative)" if quick else ""))
-    if json_path is not None:
-        path = Path(json_path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(as_json(results, config), indent=2))
-    return results
-
-
-if __name__ == "__main__":
-    main()

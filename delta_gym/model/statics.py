@@ -12,14 +12,16 @@ F is the force the handle applies to the operator's hand (N) and T is in N m at 
 
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from delta_gym.errors import DeltaInputError, SingularPoseError, UnreachablePoseError, as_vec3, bad_entries
-from delta_gym.kinematics import (
+from delta_gym.model.kinematics import (
     _COS_PHI,
     _COS_PHI_F,
     _SIN_PHI_F,
@@ -28,7 +30,7 @@ from delta_gym.kinematics import (
     fk_components,
     forward_kinematics,
 )
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
 
 @dataclass(frozen=True)
@@ -175,3 +177,56 @@ class GravityCompensator:
         z_p = forward_kinematics(alpha, self.params)[..., 2]
         disk_mass = m.disk_moment_kgm / r if r > 0 else 0.0
         return self._g * ((disk_mass * z_e + m.upper_mass_kg * z_b).sum(axis=-1) + m.lower_mass_kg * z_p)
+
+
+# ----------------------------------------------------------------------------------------------
+# The compensator factory and the calibration file format
+
+#: Names of the static compensators ``make_compensator`` builds.
+COMPENSATORS = ("none", "analytic", "calibrated", "exact")
+_CALIBRATION_NOTE = "identified by `delta-gym calibrate` from static holding torques of the simulated device"
+
+
+def write_calibration_file(path: str | Path, masses: LumpedMasses, **extra: object) -> Path:
+    """Write a calibration file: ``{"masses": {...}, <extra>, "note": ...}`` (LumpedMasses in
+    ``extra`` are written as dicts)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    body = {"masses": asdict(masses)}
+    body.update({k: asdict(v) if isinstance(v, LumpedMasses) else v for k, v in extra.items()})
+    body["note"] = _CALIBRATION_NOTE
+    path.write_text(json.dumps(body, indent=2) + "\n")
+    return path
+
+
+def load_calibration(path: str | Path | None = None) -> LumpedMasses:
+    """Lumped masses of a calibration file (default: the shipped ``delta_gym/data/calibration.json``)."""
+    if path is None:
+        from importlib import resources
+
+        text = (resources.files("delta_gym") / "data" / "calibration.json").read_text()
+    else:
+        text = Path(path).read_text()
+    data = json.loads(text)["masses"]
+    return LumpedMasses(data["disk_moment_kgm"], data["upper_mass_kg"], data["lower_mass_kg"])
+
+
+def make_compensator(
+    name: str | GravityCompensator, params: DeltaParams = DEFAULT_PARAMS, calibration: str | Path | None = None
+) -> GravityCompensator:
+    """The static compensator called ``name`` (one of COMPENSATORS), or ``name`` itself.
+
+    ``none``: all masses zero (the motors only render F_des); ``analytic``: the paper's eq. (19);
+    ``calibrated``: the masses of a calibration file; ``exact``: the simulated device's own exact
+    mass split, an oracle no real device has."""
+    if isinstance(name, GravityCompensator):
+        return name
+    if name == "none":
+        return GravityCompensator(params, LumpedMasses(0.0, 0.0, 0.0))
+    if name == "analytic":
+        return GravityCompensator(params)
+    if name == "calibrated":
+        return GravityCompensator(params, load_calibration(calibration))
+    if name == "exact":
+        return GravityCompensator(params, LumpedMasses.exact_split(params))
+    raise DeltaInputError(f"unknown compensator {name!r}; choose one of {COMPENSATORS}")

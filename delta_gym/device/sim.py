@@ -15,12 +15,12 @@ import numpy as np
 import pybullet as pb
 from numpy.typing import ArrayLike
 
-from delta_gym.description import joint_positions, packaged_description, write_description
-from delta_gym.drive import CableRotor, DriveParams, Encoders
+from delta_gym.device.description import joint_positions, packaged_description, write_description
+from delta_gym.device.drive import CableRotor, DriveParams, Encoders
 from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
-from delta_gym.kinematics import fk_components, forward_kinematics
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
-from delta_gym.statics import GravityCompensator, LumpedMasses
+from delta_gym.model.kinematics import fk_components, forward_kinematics
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import GravityCompensator, LumpedMasses
 
 
 @dataclass(frozen=True)

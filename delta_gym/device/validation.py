@@ -5,18 +5,20 @@ gravity torque, the paper's Figs. 7-9, and the analytic-versus-simulated gap ove
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from delta_gym.drive import DriveParams
-from delta_gym.kinematics import forward_kinematics, inverse_kinematics, jacobian
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
-from delta_gym.sim import DeltaSim, SolverSettings
-from delta_gym.statics import GravityCompensator
+from delta_gym.device.description import gravity_torque_truth
+from delta_gym.device.drive import DriveParams
+from delta_gym.device.sim import DeltaSim, SolverSettings
+from delta_gym.model.kinematics import forward_kinematics, inverse_kinematics, jacobian
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import GravityCompensator
+from delta_gym.model.trajectory import reaching_motion
+from delta_gym.model.workspace import safe_points_in_ball
+from delta_gym.progress import ProgressHook, report
 
 #: Gains of the holding controller (PID on the disk angles around the exact gravity torque).
 HOLD_KP_NM_PER_RAD = 20.0
@@ -77,11 +79,9 @@ def random_workspace_poses(
 ) -> np.ndarray:
     """``n`` joint vectors of handle positions drawn uniformly in a ball around the home pose
     (inside the usable workspace), through the IK."""
-    from delta_gym.operator import usable_points_in_ball
-
     rng = np.random.default_rng(seed)
     home = forward_kinematics(np.zeros(3), params)
-    pts = usable_points_in_ball(rng, home, radius_m, n, params, batch=4 * n)
+    pts = safe_points_in_ball(rng, home, radius_m, n, params, batch=4 * n)
     return inverse_kinematics(pts, params)
 
 
@@ -99,8 +99,6 @@ def closure_in_motion(
     """Drive the device along fast minimum-jerk reaches (PD on the IK of the path plus the exact
     gravity torque) and record the distance between the simulated handle and the FK of the
     simulated disk angles at every step."""
-    from delta_gym.operator import reaching_motion
-
     rng = np.random.default_rng(seed)
     home = forward_kinematics(np.zeros(3), sim.params)
     path = reaching_motion(rng, home, duration_s, sim.params, amplitude_m, reach_time_s, pause_s=(0.05, 0.15))
@@ -175,53 +173,6 @@ def paper_comparison(
     return PaperComparison(angles.tolist(), [float(f) for f in forces_n], ana, simu, diffs)
 
 
-def write_paper_comparison(result: PaperComparison, out_dir: Path) -> list[Path]:
-    """CSV of both halves and one PNG per force, analytic solid, simulated dashed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    rows = ["force_n,alpha_deg,tau1_analytic_nm,tau2_analytic_nm,tau3_analytic_nm,tau1_sim_nm,tau2_sim_nm,tau3_sim_nm"]
-    files = []
-    for fi, f in enumerate(result.forces_n):
-        for ai, deg in enumerate(result.alpha_deg):
-            vals = result.analytic_nm[fi][ai] + result.simulated_nm[fi][ai]
-            rows.append(f"{f:g},{deg:g}," + ",".join(f"{v:.6f}" for v in vals))
-        fig, ax = plt.subplots(figsize=(6, 4))
-        colors = ["tab:red", "tab:green", "tab:blue"]
-        for j in range(3):
-            ax.plot(
-                result.alpha_deg,
-                [r[j] for r in result.analytic_nm[fi]],
-                "-",
-                color=colors[j],
-                label=f"joint {j + 1} analytic (eq. 19)",
-            )
-            ax.plot(
-                result.alpha_deg,
-                [r[j] for r in result.simulated_nm[fi]],
-                "--o",
-                ms=3,
-                color=colors[j],
-                label=f"joint {j + 1} PyBullet holding",
-            )
-        ax.set_xlabel("alpha_1 = alpha_2 = alpha_3 (deg)")
-        ax.set_ylabel("joint torque (N m)")
-        ax.set_title(f"Fig. {7 + fi} reproduced: F = {f:g} N along Z")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        path = out_dir / f"fig{7 + fi}_F{f:g}N_analytic_vs_pybullet.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
-    csv = out_dir / "figs7-9_analytic_vs_pybullet.csv"
-    csv.write_text("\n".join(rows) + "\n")
-    return [csv, *files]
-
-
 def workspace_gap(
     sim: DeltaSim | None, n_sim: int = 100, n_model: int = 20000, seed: int = 2, params: DeltaParams = DEFAULT_PARAMS
 ) -> dict[str, np.ndarray]:
@@ -229,8 +180,6 @@ def workspace_gap(
     from the model, and at ``n_sim`` poses from simulated holding (skipped if ``sim`` is None)."""
     comp = GravityCompensator(params)
     poses = random_workspace_poses(n_model, seed, params)
-    from delta_gym.description import gravity_torque_truth
-
     out = {"model_poses": poses, "model_gap_nm": comp.torque(poses) - gravity_torque_truth(poses, params)}
     if sim is not None:
         sp = poses[:n_sim]
@@ -240,75 +189,44 @@ def workspace_gap(
     return out
 
 
-def plot_workspace_gap(gap: dict[str, np.ndarray], path: Path, params: DeltaParams = DEFAULT_PARAMS) -> Path:
-    """Histogram of the per-joint gap and a map of its largest entry over the handle positions."""
-    import matplotlib
+@dataclass
+class ValidationResult:
+    """Everything ``run_validation`` measures; ``summary()`` is its JSON-able figures."""
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    closure: ClosureResult
+    statics: StaticsResult
+    paper: PaperComparison
+    gap: dict[str, np.ndarray]
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for j in range(3):
-        axes[0].hist(1e3 * gap["model_gap_nm"][:, j], bins=60, alpha=0.5, label=f"joint {j + 1} (model)")
-    if "sim_gap_nm" in gap:
-        axes[0].hist(
-            1e3 * gap["sim_gap_nm"].ravel(),
-            bins=30,
-            histtype="step",
-            color="k",
-            lw=1.5,
-            label="all joints (PyBullet holding)",
-        )
-    axes[0].set_xlabel("analytic compensator - exact gravity torque (mN m)")
-    axes[0].set_ylabel("poses")
-    axes[0].legend(fontsize=7)
-    pos = forward_kinematics(gap["model_poses"], params)
-    worst = 1e3 * np.abs(gap["model_gap_nm"]).max(axis=1)
-    sc = axes[1].scatter(1e3 * pos[:, 1], 1e3 * pos[:, 2], c=worst, s=3, cmap="viridis")
-    axes[1].set_xlabel("y (mm)")
-    axes[1].set_ylabel("z (mm)")
-    axes[1].set_aspect("equal")
-    axes[1].set_title("largest joint gap over the workspace (front view)")
-    fig.colorbar(sc, ax=axes[1], label="mN m")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    def summary(self) -> dict:
+        return {
+            "closure": asdict(self.closure),
+            "statics": asdict(self.statics),
+            "paper_max_diff_per_joint_nm": self.paper.max_diff_per_joint_nm,
+            "workspace_gap_nm": {
+                "model_max_abs": float(np.abs(self.gap["model_gap_nm"]).max()),
+                "model_median_abs": float(np.median(np.abs(self.gap["model_gap_nm"]))),
+                "sim_max_abs": float(np.abs(self.gap["sim_gap_nm"]).max()),
+            },
+        }
 
 
 def run_validation(
-    out_dir: str | Path, quick: bool = False, solver: SolverSettings | None = None, progress: bool = True
-) -> dict:
-    """Everything above, with files in ``out_dir``; returns the figures as a JSON-able dict."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    quick: bool = False, solver: SolverSettings | None = None, progress: ProgressHook | None = None
+) -> ValidationResult:
+    """Closure in motion, statics, the paper's Figs. 7-9 and the workspace gap on the friction-free
+    device (``quick``: small sizes, a smoke run of about 10 s)."""
     sim = DeltaSim(drive=DriveParams().ideal(), solver=solver)
-    from rich.progress import Progress
-
-    with Progress(disable=not progress, transient=True) as bar:
-        task = bar.add_task("validate", total=4)
+    try:
+        report(progress, "validate", 0, 4)
         closure = closure_in_motion(sim, duration_s=1.0 if quick else 4.0)
-        bar.advance(task)
+        report(progress, "validate", 1, 4)
         statics = statics_check(sim, n_poses=8 if quick else 50, settle_s=0.4 if quick else 0.6)
-        bar.advance(task)
+        report(progress, "validate", 2, 4)
         paper = paper_comparison(sim, np.linspace(0, 10, 3 if quick else 11))
-        files = write_paper_comparison(paper, out)
-        bar.advance(task)
+        report(progress, "validate", 3, 4)
         gap = workspace_gap(sim, n_sim=5 if quick else 100, n_model=2000 if quick else 20000)
-        files.append(plot_workspace_gap(gap, out / "workspace_gap.png"))
-        bar.advance(task)
-    sim.close()
-    result = {
-        "closure": asdict(closure),
-        "statics": asdict(statics),
-        "paper_max_diff_per_joint_nm": paper.max_diff_per_joint_nm,
-        "workspace_gap_nm": {
-            "model_max_abs": float(np.abs(gap["model_gap_nm"]).max()),
-            "model_median_abs": float(np.median(np.abs(gap["model_gap_nm"]))),
-            "sim_max_abs": float(np.abs(gap["sim_gap_nm"]).max()),
-        },
-        "files": [str(f) for f in files],
-    }
-    (out / "validation.json").write_text(json.dumps(result, indent=2))
-    return result
+        report(progress, "validate", 4, 4)
+    finally:
+        sim.close()
+    return ValidationResult(closure, statics, paper, gap)

@@ -1,9 +1,9 @@
 """Benchmark of the PyBullet device: steps per second, where a step's time goes, and the solver's
 accuracy-versus-speed trade-off.
 
-Not a test: it measures and prints. All at 1 kHz physics, single-threaded (the process is pinned to
-one core while it runs, where the OS allows). Speed, as medians of several repeats of a few thousand
-steps after a warm-up, with the mechanism held still against gravity:
+Not a test: it measures (``delta-gym bench-sim`` prints the tables). All at 1 kHz physics,
+single-threaded (the process is pinned to one core while it runs, where the OS allows). Speed, as
+medians of several repeats of a few thousand steps after a warm-up, with the mechanism held still against gravity:
 
 - ``bare``: only ``pybullet.setJointMotorControlArray(TORQUE_CONTROL)`` and ``pybullet.stepSimulation``
   (friction off), the floor that any Python wrapper is measured against;
@@ -21,23 +21,21 @@ is marked as the default.
 
 from __future__ import annotations
 
-import json
 import os
 import statistics
-import sys
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
-from delta_gym.drive import DriveParams
+from delta_gym.device.drive import DriveParams
+from delta_gym.device.sim import DeltaSim, SolverSettings
+from delta_gym.device.validation import closure_in_motion, statics_check
 from delta_gym.errors import SimulationError
-from delta_gym.sim import DeltaSim, SolverSettings
-from delta_gym.validate import closure_in_motion, statics_check
+from delta_gym.progress import ProgressHook, report
 
 #: A pose off the symmetric home, so all three joints carry different loads (rad).
 BENCH_POSE_RAD = np.array([0.2, -0.1, 0.35])
@@ -220,7 +218,9 @@ def sweep_row(iterations: int, inner: int, config: BenchSimConfig) -> SweepRow:
     return SweepRow(iterations, inner, is_default, c_max, c_med, speed, s_max, s_med, rate, note)
 
 
-def run_benchmark(config: BenchSimConfig = BenchSimConfig(), progress: bool = False) -> BenchSimResult:
+def run_sim_benchmark(
+    config: BenchSimConfig = BenchSimConfig(), progress: ProgressHook | None = None
+) -> BenchSimResult:
     """Every measurement; pins the process to one core while it runs."""
     load = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     with _one_core() as cpus:
@@ -262,124 +262,12 @@ def run_benchmark(config: BenchSimConfig = BenchSimConfig(), progress: bool = Fa
         d = SolverSettings()
         if (d.iterations, d.inner_iterations) not in sweep:
             sweep.append((d.iterations, d.inner_iterations))
-        for it, inner in sweep:
-            if progress:
-                print(f"solver sweep: iterations {it}, inner {inner}", file=sys.stderr)
+        for k, (it, inner) in enumerate(sweep):
+            report(progress, f"solver sweep: iterations {it}, inner {inner}", k, len(sweep))
             result.sweep.append(sweep_row(it, inner, config))
+        report(progress, "solver sweep", len(sweep), len(sweep))
     return result
 
 
 def as_json(result: BenchSimResult) -> dict:
     return asdict(result)
-
-
-def print_results(result: BenchSimResult, title: str = "delta_gym simulation benchmark", file=None) -> None:
-    """Rich tables: speed, per-step breakdown, solver trade-off."""
-    from rich.console import Console
-    from rich.table import Table
-
-    stream = file if file is not None else sys.stdout
-    console = Console(file=file, width=None if stream.isatty() else 130)
-    cfg = result.config
-    where = f"pinned to CPU {result.cpu_affinity}" if result.cpu_affinity else "not pinned"
-    load = f", load average {result.load_average[0]:.2f}" if result.load_average else ""
-    speed = Table(
-        title=f"{title}: speed at {cfg['physics_hz']:g} Hz ({cfg['repeats']} x {cfg['steps']} steps, "
-        f"median; {where}{load})"
-    )
-    for col, justify in (("loop", "left"), ("steps/s", "right"), ("us/step", "right"), ("repeats (steps/s)", "left")):
-        speed.add_column(col, justify=justify)
-    labels = {
-        "bare": "bare: torque command + stepSimulation (friction off)",
-        "step_fast": "DeltaSim.step_fast + encoders (drive, friction)",
-        "step": "DeltaSim.step (checks + state copy)",
-    }
-    for key, label in labels.items():
-        r = result.speed_steps_per_s[key]
-        reps = ", ".join(f"{x:,.0f}" for x in result.speed_repeats_steps_per_s[key])
-        speed.add_row(label, f"{r:,.0f}", f"{1e6 / r:.1f}", reps)
-    console.print(speed)
-
-    b = result.breakdown_us
-    full = b["full_step_fast"]
-    parts = Table(title="Where one step_fast's time goes (median us per piece)")
-    for col, justify in (("piece", "left"), ("us", "right"), ("share of step_fast", "right")):
-        parts.add_column(col, justify=justify)
-    names = {
-        "stepSimulation": "pybullet.stepSimulation",
-        "torque_command": "setJointMotorControlArray (torque command)",
-        "read_out": "state read-out (getJointStates + getLinkState)",
-        "closure_check": "NaN + loop-closure check (FK in Python)",
-        "python_drive_and_glue": "drive model + Python glue (rest)",
-        "full_step_fast": "= full step_fast",
-        "bare_step": "for comparison: bare step (friction off)",
-        "encoder_read": "encoder read (extra, per call)",
-        "state_copy": "SimState copy (the state property, incl. encoders)",
-        "state_copy_and_checks_of_step": "step() minus step_fast loop, measured (noisy)",
-    }
-    for key, label in names.items():
-        parts.add_row(label, f"{b[key]:.1f}", f"{100 * b[key] / full:.0f} %")
-    console.print(parts)
-
-    trade = Table(
-        title=f"Solver trade-off (dt = {1e3 / cfg['physics_hz']:g} ms; closure over {cfg['closure_duration_s']:g} s "
-        f"of fast reaches, statics at {cfg['statics_poses']} poses; friction-free drive)"
-    )
-    for col in (
-        "iterations",
-        "inner",
-        "closure max (mm)",
-        "closure median (mm)",
-        "max speed (m/s)",
-        "statics max (mN m)",
-        "statics median (mN m)",
-        "bare steps/s",
-        "",
-    ):
-        trade.add_column(col, justify="right" if col else "left")
-
-    def f(x: float | None, fmt: str) -> str:
-        return "-" if x is None else format(x, fmt)
-
-    for row in result.sweep:
-        trade.add_row(
-            str(row.iterations),
-            str(row.inner_iterations),
-            f(row.closure_max_mm, ".4f"),
-            f(row.closure_median_mm, ".4f"),
-            f(row.max_handle_speed_mps, ".2f"),
-            f(row.statics_max_mnm, ".3f"),
-            f(row.statics_median_mnm, ".3f"),
-            f"{row.bare_steps_per_s:,.0f}",
-            ("[bold green]default[/]" if row.default else "") + (f" [red]{row.note}[/]" if row.note else ""),
-        )
-    console.print(trade)
-
-
-def main(quick: bool = False, json_path: str | Path | None = None, progress: bool = True) -> BenchSimResult:
-    """Run, print and optionally save the benchmark (``delta-gym bench-sim``); ``json_path='-'``
-    writes the JSON to stdout (the tables then go to stderr)."""
-    from delta_gym.cli import c_stdout_to_stderr
-
-    config = BenchSimConfig.quick() if quick else BenchSimConfig()
-    to_stdout = json_path is not None and str(json_path) == "-"
-    with c_stdout_to_stderr(to_stdout):
-        result = run_benchmark(config, progress=progress)
-    print_results(
-        result,
-        "delta_gym simulation benchmark" + (" (quick: not representative)" if quick else ""),
-        file=sys.stderr if to_stdout else None,
-    )
-    if json_path is not None:
-        text = json.dumps(as_json(result), indent=2)
-        if to_stdout:
-            sys.stdout.write(text + "\n")
-        else:
-            path = Path(json_path)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
-    return result
-
-
-if __name__ == "__main__":
-    main(quick="--quick" in sys.argv[1:])

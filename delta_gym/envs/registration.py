@@ -22,7 +22,7 @@ def register_envs() -> None:
             continue
         gym.register(
             id=env_id,
-            entry_point="delta_gym.env:DeltaHapticEnv",
+            entry_point="delta_gym.envs.haptic_env:DeltaHapticEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=kwargs,
         )

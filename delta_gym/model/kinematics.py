@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from delta_gym.errors import SingularPoseError, UnreachablePoseError, as_vec3, bad_entries
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams, limb_rotations
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams, limb_rotations
 
 _ROT = limb_rotations()  # (3 limbs, 3, 3)
 _COS_PHI = _ROT[:, 2, 2]

@@ -10,16 +10,18 @@ friction cancels to first order.
 
 from __future__ import annotations
 
-import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from delta_gym.device.sim import DeltaSim
+from delta_gym.device.validation import holding_torque_from, random_workspace_poses
 from delta_gym.errors import DeltaInputError
-from delta_gym.params import DEFAULT_PARAMS, DeltaParams
-from delta_gym.statics import GravityCompensator, LumpedMasses
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import GravityCompensator, LumpedMasses, write_calibration_file
+from delta_gym.progress import ProgressHook, report
 
 #: Seed of the calibration poses (distinct from training and benchmark seeds).
 CALIBRATION_SEED = 777
@@ -33,17 +35,15 @@ class CalibrationResult:
     paper_masses: LumpedMasses
     exact_masses: LumpedMasses
 
-    def to_json(self) -> str:
-        return json.dumps(
-            {
-                "masses": asdict(self.masses),
-                "n_poses": self.n_poses,
-                "residual_rms_nm": self.residual_rms_nm,
-                "paper_masses": asdict(self.paper_masses),
-                "exact_masses": asdict(self.exact_masses),
-                "note": "identified by `delta-gym calibrate` from static holding torques of the simulated device",
-            },
-            indent=2,
+    def write(self, path: str | Path) -> Path:
+        """Write the calibration file that ``compensator="calibrated"`` reads."""
+        return write_calibration_file(
+            path,
+            self.masses,
+            n_poses=self.n_poses,
+            residual_rms_nm=self.residual_rms_nm,
+            paper_masses=self.paper_masses,
+            exact_masses=self.exact_masses,
         )
 
 
@@ -71,28 +71,29 @@ def record_holding_data(
     seed: int = CALIBRATION_SEED,
     offset_rad: float = 0.02,
     settle_s: float = 1.2,
-    progress: bool = True,
+    progress: ProgressHook | None = None,
 ):
     """Holding torques at ``n_poses`` random workspace poses, each the mean of an approach from
     below and one from above (``offset_rad`` away), by a PID that knows nothing of gravity and is
     given ``settle_s`` to settle. Returns (alpha (n, 3), torque (n, 3))."""
-    from rich.progress import track
-
-    from delta_gym.validate import holding_torque_from, random_workspace_poses
-
     poses = random_workspace_poses(n_poses, seed, sim.params)
     torques = []
-    for a in track(poses, description="calibrating", disable=not progress, transient=True):
+    for k, a in enumerate(poses):
+        report(progress, "calibrating", k, len(poses))
         below = holding_torque_from(sim, a, a - offset_rad, settle_s=settle_s, average_s=0.3)
         above = holding_torque_from(sim, a, a + offset_rad, settle_s=settle_s, average_s=0.3)
         torques.append(0.5 * (below + above))
+    report(progress, "calibrating", len(poses), len(poses))
     return poses, np.array(torques)
 
 
-def calibrate(sim=None, n_poses: int = 40, seed: int = CALIBRATION_SEED, progress: bool = True) -> CalibrationResult:
+def calibrate(
+    sim: DeltaSim | None = None,
+    n_poses: int = 40,
+    seed: int = CALIBRATION_SEED,
+    progress: ProgressHook | None = None,
+) -> CalibrationResult:
     """Record holding data on ``sim`` (default: the nominal simulated device, friction on) and fit."""
-    from delta_gym.sim import DeltaSim
-
     own = sim is None
     sim = sim or DeltaSim()
     alpha, tau = record_holding_data(sim, n_poses, seed, progress=progress)
@@ -102,10 +103,3 @@ def calibrate(sim=None, n_poses: int = 40, seed: int = CALIBRATION_SEED, progres
     return CalibrationResult(
         masses, n_poses, rms, LumpedMasses.from_params(sim.params), LumpedMasses.exact_split(sim.params)
     )
-
-
-def write_calibration(result: CalibrationResult, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(result.to_json() + "\n")
-    return path

@@ -18,20 +18,18 @@ Held-out seeds start at BENCH_SEED_BASE; training uses seeds below 100,000.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from delta_gym.controllers import Controller, FeedforwardController, ResidualPolicyController, StaticController
-from delta_gym.drive import DriveParams
-from delta_gym.env import DeltaHapticEnv
-from delta_gym.operator import ArmParams
-from delta_gym.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, WallTask
+from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
+from delta_gym.device.drive import DriveParams
+from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.operator.hand import ArmParams
+from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, WallTask
+from delta_gym.progress import ProgressHook, report
 
 BENCH_SEED_BASE = 1_000_000
 #: A stiff, well-damped hand that holds the handle still for the static measurements.
@@ -124,15 +122,16 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     comp = controller.compensator
     sensor = bool(getattr(controller, "force_sensor", False))
     out: dict = {"controller": controller.name, "compensator": comp, "force_sensor": sensor}
+    # What every env of this controller shares: its compensator, sensor and 1 kHz law.
+    common = {
+        "compensator": comp,
+        "calibration": calibration,
+        "force_sensor": sensor,
+        "residual_law": getattr(controller, "residual_law", None),
+    }
     # Static grid on the friction-free device, held by a stiff hand.
     env = DeltaHapticEnv(
-        task=FixedPointTask(WORKSPACE_CENTRE_M),
-        compensator=comp,
-        drive=DriveParams().ideal(),
-        arm=STIFF_HAND,
-        force_sensor=sensor,
-        episode_s=0.6,
-        calibration=calibration,
+        task=FixedPointTask(WORKSPACE_CENTRE_M), drive=DriveParams().ideal(), arm=STIFF_HAND, episode_s=0.6, **common
     )
     forces, terr = [], []
     for p in grid_points(cfg):
@@ -150,13 +149,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     # Free space, slow and fast reaches, nominal device.
     series = None
     for speed in ("slow", "fast"):
-        env = DeltaHapticEnv(
-            task=FreeSpaceTask(speed=speed),
-            compensator=comp,
-            episode_s=cfg.episode_s,
-            calibration=calibration,
-            force_sensor=sensor,
-        )
+        env = DeltaHapticEnv(task=FreeSpaceTask(speed=speed), episode_s=cfg.episode_s, **common)
         rolls = [run_episode(env, controller, cfg.seed_base + k) for k in range(cfg.episodes)]
         env.close()
         for k, v in _free_metrics(rolls).items():
@@ -164,14 +157,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         if speed == "fast":
             series = {"time_s": rolls[0]["time_s"].tolist(), "felt_force_n": rolls[0]["felt_force_n"].tolist()}
     # Drift of the released handle from rest.
-    env = DeltaHapticEnv(
-        task=FixedPointTask(WORKSPACE_CENTRE_M),
-        compensator=comp,
-        operator=False,
-        episode_s=1.0,
-        force_sensor=sensor,
-        calibration=calibration,
-    )
+    env = DeltaHapticEnv(task=FixedPointTask(WORKSPACE_CENTRE_M), operator=False, episode_s=1.0, **common)
     drifts = []
     for p in grid_points(cfg)[:: max(1, len(grid_points(cfg)) // cfg.drift_points)][: cfg.drift_points]:
         env.task = FixedPointTask(p)
@@ -180,9 +166,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     env.close()
     out["drift_mmps"] = float(np.mean(drifts))
     # Virtual wall.
-    env = DeltaHapticEnv(
-        task=WallTask(), compensator=comp, episode_s=cfg.episode_s, calibration=calibration, force_sensor=sensor
-    )
+    env = DeltaHapticEnv(task=WallTask(), episode_s=cfg.episode_s, **common)
     sq = steps = 0.0
     for k in range(cfg.wall_episodes):
         r = run_episode(env, controller, cfg.seed_base + 500 + k)
@@ -225,94 +209,18 @@ def shipped_policies() -> list[Path]:
     return sorted(folder.glob("*.zip")) if folder.is_dir() else []
 
 
-TABLE_COLUMNS = [
-    ("static_force_mean_n", "static F mean N"),
-    ("static_force_max_n", "static F max N"),
-    ("torque_error_mean_mnm", "torque err mean mNm"),
-    ("free_slow_rms_n", "slow RMS N"),
-    ("free_slow_peak_n", "slow peak N"),
-    ("free_fast_rms_n", "fast RMS N"),
-    ("free_fast_peak_n", "fast peak N"),
-    ("free_fast_apparent_mass_kg", "app. mass kg"),
-    ("drift_mmps", "drift mm/s"),
-    ("wall_rms_n", "wall RMS N"),
-]
-
-
-def run_benchmark(
-    out_dir: str | Path,
+def run_compensation_benchmark(
     cfg: BenchConfig | None = None,
     policy: str | Path | None = None,
     calibration: str | None = None,
-    progress: bool = True,
+    progress: ProgressHook | None = None,
 ) -> list[dict]:
-    """Evaluate every default controller, print the table, write JSON, CSV and plots."""
-    from rich.console import Console
-    from rich.progress import Progress
-    from rich.table import Table
-
+    """Evaluate every default controller (``default_controllers``); one result dict each."""
     cfg = cfg or BenchConfig()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     ctrls = default_controllers(policy)
     results = []
-    with Progress(disable=not progress, transient=True) as bar:
-        task = bar.add_task("benchmark", total=len(ctrls))
-        for c in ctrls:
-            bar.update(task, description=f"benchmark: {c.name}")
-            results.append(evaluate_controller(c, cfg, calibration))
-            bar.advance(task)
-    table = Table(
-        title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
-    )
-    table.add_column("controller")
-    for _, label in TABLE_COLUMNS:
-        table.add_column(label, justify="right")
-    for r in results:
-        table.add_row(
-            r["controller"],
-            *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in TABLE_COLUMNS],
-        )
-    Console(width=None if sys.stdout.isatty() else 200).print(table)
-    (out / "benchmark.json").write_text(json.dumps({"config": cfg.__dict__, "results": results}, indent=2))
-    with (out / "benchmark.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        keys = [k for k in results[0] if k != "series"]
-        w.writerow(keys)
-        for r in results:
-            w.writerow([r[k] for k in keys])
-    plot_benchmark(results, out)
+    for k, c in enumerate(ctrls):
+        report(progress, f"benchmark: {c.name}", k, len(ctrls))
+        results.append(evaluate_controller(c, cfg, calibration))
+    report(progress, "benchmark", len(ctrls), len(ctrls))
     return results
-
-
-def plot_benchmark(results: list[dict], out: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = [r["controller"] for r in results]
-    fig, axes = plt.subplots(2, 5, figsize=(16, 6))
-    for ax, (key, label) in zip(axes.ravel(), TABLE_COLUMNS, strict=True):
-        vals = [r[key] for r in results]
-        ax.bar(range(len(vals)), vals, color=[f"C{i}" for i in range(len(vals))])
-        ax.set_xticks(range(len(vals)), names, rotation=45, ha="right", fontsize=7)
-        ax.set_title(label, fontsize=9)
-        if (key.startswith("free") or key.startswith("static") or key.startswith("wall")) and "mass" not in key:
-            ax.set_yscale("log")
-    fig.tight_layout()
-    fig.savefig(out / "benchmark_bars.png", dpi=100)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(9, 3.5))
-    for r in results:
-        s = r["series"]
-        if s and r["controller"] != "none":
-            f = np.linalg.norm(np.asarray(s["felt_force_n"]), axis=1)
-            ax.plot(s["time_s"], f, label=r["controller"], lw=1)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("|felt force| (N)")
-    ax.set_title("Felt force during one held-out fast reaching motion")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "benchmark_timeseries.png", dpi=100)
-    plt.close(fig)

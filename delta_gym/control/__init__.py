@@ -1,0 +1,8 @@
+"""Controllers behind one interface (``Controller``): static compensators, the hand-made
+feed-forward and trained residual policies, and the policy file format."""
+
+from delta_gym.control.base import Controller, StaticController
+from delta_gym.control.feedforward import FeedforwardController
+from delta_gym.control.residual import ResidualPolicyController
+
+__all__ = ["Controller", "FeedforwardController", "ResidualPolicyController", "StaticController"]

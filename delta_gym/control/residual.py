@@ -1,0 +1,56 @@
+"""A static compensator plus a trained stable-baselines3 policy's residual."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from delta_gym.control.policy_file import load_policy
+
+
+class ResidualPolicyController:
+    """A static compensator plus a trained stable-baselines3 policy's residual (deterministic).
+
+    ``obs_mean``/``obs_var`` are the observation normalisation the policy was trained with
+    (VecNormalize's running statistics, clipped at +-10 as there), applied before ``predict``.
+    """
+
+    def __init__(
+        self,
+        model,
+        compensator: str = "analytic",
+        name: str | None = None,
+        obs_mean: np.ndarray | None = None,
+        obs_var: np.ndarray | None = None,
+        clip_obs: float = 10.0,
+        force_sensor: bool = False,
+    ) -> None:
+        self.model = model
+        self.compensator = compensator
+        self.force_sensor = force_sensor
+        self.residual_law = None
+        self.name = name or f"{compensator}+residual" + ("(force sensor)" if force_sensor else "")
+        self.obs_mean, self.obs_var, self.clip_obs = obs_mean, obs_var, clip_obs
+
+    @classmethod
+    def load(
+        cls, path: str | Path, compensator: str | None = None, name: str | None = None
+    ) -> ResidualPolicyController:
+        """Load a policy file (``delta_gym.control.policy_file``)."""
+        policy = load_policy(path)
+        comp = compensator or policy.compensator
+        sensor = policy.force_sensor
+        name = name or f"{comp}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
+        return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, force_sensor=sensor)
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.obs_mean is not None:
+            obs = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + 1e-8), -self.clip_obs, self.clip_obs)
+            obs = obs.astype(np.float32)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+    def reset(self) -> None:
+        pass

@@ -1,0 +1,92 @@
+"""The observation layout: the one place that knows which slice of an observation is what.
+
+Everything a real device's controller can know, as float32, each entry clipped to a symmetric
+physical bound. Build observations with ``ObservationLayout.build`` and read them back, by name and
+in SI units, with ``ObservationLayout.decode``; never index an observation by hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from delta_gym.device.servo import ServoState
+from delta_gym.errors import DeltaInputError
+
+#: Scale of the acceleration estimate in the observation (brings rad/s^2 to the order of the rest).
+ACCEL_OBS_SCALE = 0.01
+
+
+@dataclass(frozen=True)
+class ObsField:
+    """One named 3-vector of the observation: ``value * scale`` is stored, clipped to +-``bound``."""
+
+    name: str
+    bound: float
+    unit: str
+    doc: str
+    scale: float = 1.0
+
+
+def _fields(torque_bound_nm: float, force_sensor: bool) -> tuple[ObsField, ...]:
+    fields = (
+        ObsField("alpha_rad", np.pi, "rad", "encoder angles"),
+        ObsField("alpha_dot_radps", 50.0, "rad/s", "joint speed estimate (50 Hz low-pass)"),
+        ObsField(
+            "alpha_ddot_radps2", 100.0, "rad/s^2", "joint acceleration estimate (20 Hz), stored x0.01", ACCEL_OBS_SCALE
+        ),
+        ObsField("handle_pos_m", 1.0, "m", "handle position from the FK of the encoder angles"),
+        ObsField("handle_vel_mps", 10.0, "m/s", "handle velocity estimate"),
+        ObsField("compensator_torque_nm", torque_bound_nm, "N m", "the static compensator's torque"),
+        ObsField("f_des_n", 100.0, "N", "the force the virtual world renders"),
+        ObsField("last_action", 1.0, "", "the previous action, in [-1, 1]"),
+    )
+    if force_sensor:
+        fields += (ObsField("hand_force_n", 100.0, "N", "measured force of the hand on the handle"),)
+    return fields
+
+
+class ObservationLayout:
+    """The named layout of a ``DeltaHapticEnv`` observation (24 values; 27 with a force sensor).
+
+    Args:
+        torque_limit_nm: the drive's torque limit at the disks; the compensator entry is bounded at
+            twice that.
+        force_sensor: add the measured hand force.
+    """
+
+    def __init__(self, torque_limit_nm: float, force_sensor: bool = False) -> None:
+        self.force_sensor = bool(force_sensor)
+        self.fields = _fields(2.0 * float(torque_limit_nm), self.force_sensor)
+        self.slices = {f.name: slice(3 * k, 3 * k + 3) for k, f in enumerate(self.fields)}
+        self.size = 3 * len(self.fields)
+        self.bound = np.asarray([f.bound for f in self.fields for _ in range(3)], dtype=np.float32)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(f.name for f in self.fields)
+
+    def build(self, servo: ServoState, last_action: np.ndarray, hand_force_n: np.ndarray | None = None) -> np.ndarray:
+        """The observation of the servo's latest reading, the last action and the hand force: each
+        field is the ``ServoState`` attribute of its name, or one of the two arguments."""
+        extra = {"last_action": last_action, "hand_force_n": hand_force_n if hand_force_n is not None else np.zeros(3)}
+        parts = []
+        for f in self.fields:
+            value = extra[f.name] if f.name in extra else getattr(servo, f.name)
+            parts.append(value if f.scale == 1.0 else f.scale * value)
+        obs = np.concatenate(parts).astype(np.float32)
+        return np.clip(obs, -self.bound, self.bound)
+
+    def zeros(self) -> np.ndarray:
+        return np.zeros(self.size, dtype=np.float32)
+
+    def decode(self, observation: np.ndarray) -> dict[str, np.ndarray]:
+        """Each field of one observation (or a batch (..., size)) by name, in its SI unit (float64)."""
+        obs = np.asarray(observation, dtype=float)
+        if obs.ndim == 0 or obs.shape[-1] != self.size:
+            raise DeltaInputError(f"observation must have {self.size} values, got shape {obs.shape}")
+        return {
+            f.name: obs[..., self.slices[f.name]] / f.scale if f.scale != 1.0 else obs[..., self.slices[f.name]]
+            for f in self.fields
+        }
