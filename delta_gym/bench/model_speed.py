@@ -3,9 +3,10 @@
 Not a test: it measures (``delta-gym bench-model`` prints the table). Speed: the median time of one
 ``GravityCompensator.torque`` call on a single pose (timeit, many repeats), and the median of a few
 vectorised calls on 1,000,000 poses (after one warm-up call) for the compensator, FK, IK and the
-Jacobian. Accuracy: FK/IK round trip over random working poses, the Jacobian against central finite differences of the FK, and the compensator
-against central finite differences of the lumped potential energy U(alpha). Targets (a 1 kHz haptic
-loop leaves well under a millisecond for the model): single pose <= 50 us, 1M poses <= 1 s.
+Jacobian. Accuracy: FK/IK round trip over random working poses, the Jacobian against central finite
+differences of the FK, and the compensator against central finite differences of the lumped
+potential energy U(alpha). Targets (a 1 kHz haptic loop leaves well under a millisecond for the
+model): single pose <= 50 us, 1M poses <= 1 s.
 """
 
 from __future__ import annotations
