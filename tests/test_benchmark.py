@@ -13,7 +13,7 @@ from delta_gym.errors import DeltaInputError
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
 from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask
-from delta_gym.report.benchmark import TABLE_COLUMNS
+from delta_gym.report.benchmark import BENCHMARK_COLUMNS
 
 # Two opposite corners and the centre of the default 3x3x3 static grid.
 POINTS = grid_points(BenchConfig())[[0, 13, 26]]
@@ -75,7 +75,7 @@ def test_analytic_statics_are_in_between():
 def test_evaluate_controller_quick():
     res = evaluate_controller(StaticController("exact", "exact-statics"), BenchConfig.quick())
     assert res["controller"] == "exact-statics" and res["compensator"] == "exact"
-    keys = [k for k, _ in TABLE_COLUMNS]
+    keys = [k for k, _ in BENCHMARK_COLUMNS]
     for k in keys:
         assert k in res and np.isfinite(res[k]), k
     assert res["static_force_max_n"] < 0.05

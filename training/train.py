@@ -11,7 +11,6 @@ best policy by periodic evaluation on held-out seeds (best_model.zip), the final
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -19,6 +18,8 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from delta_gym.control.policy_file import save_policy
 
 HERE = Path(__file__).resolve().parent
 #: Seeds of the evaluation episodes during training; the benchmark's held-out seeds are others.
@@ -147,9 +148,6 @@ def train(
     t0 = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress, tb_log_name=algo)
     wall = time.perf_counter() - t0
-    model.save(out / "policy.zip")
-    if normalize:
-        venv.save(str(out / "vecnormalize.pkl"))
     meta = {
         "env_id": env_id,
         "algo": algo,
@@ -163,7 +161,7 @@ def train(
         "command": " ".join(sys.argv),
         "hyperparams": {k: v for k, v in hp.items() if k != "action_noise"},
     }
-    (out / "policy.json").write_text(json.dumps(meta, indent=2, default=str))
+    save_policy(model, out / "policy.zip", meta, venv if normalize else None)
     venv.close()
     eval_env.close()
     return out

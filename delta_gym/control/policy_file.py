@@ -63,12 +63,14 @@ def save_policy(model, path: str | Path, metadata: dict, vecnormalize=None) -> P
     path.parent.mkdir(parents=True, exist_ok=True)
     model.save(path)
     if vecnormalize is not None:
-        vecnormalize.save(str(_normalization_paths(path)[0 if path.stem != "policy" else 1]))
+        own, run_folder = _normalization_paths(path)
+        vecnormalize.save(str(run_folder if path.stem == "policy" else own))
     path.with_suffix(".json").write_text(json.dumps(metadata, indent=2, default=str))
     return path
 
 
 def _normalization_paths(path: Path) -> tuple[Path, Path]:
+    """Where a policy's normalisation may lie: ``<stem>_vecnormalize.pkl``, then ``vecnormalize.pkl``."""
     return path.with_name(path.stem + "_vecnormalize.pkl"), path.with_name("vecnormalize.pkl")
 
 

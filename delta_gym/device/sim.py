@@ -226,14 +226,12 @@ class DeltaSim:
                 cons = pb.createConstraint(
                     body, ia, body, ib, pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0], physicsClientId=cid
                 )
-                extra = {}
                 pb.changeConstraint(
                     cons,
                     gearRatio=c["ratio"],
                     maxForce=self.solver.closure_max_force_n,
                     erp=self.solver.gear_erp,
                     physicsClientId=cid,
-                    **extra,
                 )
                 self.constraint_ids.append(cons)
                 continue
@@ -245,7 +243,6 @@ class DeltaSim:
             )
             pb.changeConstraint(cons, maxForce=self.solver.closure_max_force_n, physicsClientId=cid)
             self.constraint_ids.append(cons)
-        self._closures = closures
 
     # -- state --------------------------------------------------------------------------------
     def reset(self, alpha: ArrayLike, alpha_dot: ArrayLike | None = None) -> SimState:
@@ -335,12 +332,6 @@ class DeltaSim:
         """An external force (N, base frame) on the handle point P during the next step only."""
         f = as_vec3(force_n, "force_n").reshape(3)
         self._ext_force = f
-
-    def saturate(self, joint_torque_nm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clip commanded disk torques at the drive's limit: (delivered, clipped mask)."""
-        lim = self.drive.joint_torque_limit_nm
-        clipped = np.abs(joint_torque_nm) > lim
-        return np.clip(joint_torque_nm, -lim, lim), clipped
 
     def step(self, joint_torque_nm: ArrayLike) -> SimState:
         """One physics step with commanded disk torques (N m, at the disks)."""

@@ -13,7 +13,7 @@ from rich.table import Table
 from delta_gym.bench.compensation import BenchConfig
 from delta_gym.report.style import use_agg
 
-TABLE_COLUMNS = [
+BENCHMARK_COLUMNS = [
     ("static_force_mean_n", "static F mean N"),
     ("static_force_max_n", "static F max N"),
     ("torque_error_mean_mnm", "torque err mean mNm"),
@@ -28,17 +28,17 @@ TABLE_COLUMNS = [
 
 
 def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
-    """One row per controller, the columns of TABLE_COLUMNS."""
+    """One row per controller, the columns of BENCHMARK_COLUMNS."""
     table = Table(
         title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
     )
     table.add_column("controller")
-    for _, label in TABLE_COLUMNS:
+    for _, label in BENCHMARK_COLUMNS:
         table.add_column(label, justify="right")
     for r in results:
         table.add_row(
             r["controller"],
-            *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in TABLE_COLUMNS],
+            *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in BENCHMARK_COLUMNS],
         )
     return table
 
@@ -65,7 +65,7 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
 
     names = [r["controller"] for r in results]
     fig, axes = plt.subplots(2, 5, figsize=(16, 6))
-    for ax, (key, label) in zip(axes.ravel(), TABLE_COLUMNS, strict=True):
+    for ax, (key, label) in zip(axes.ravel(), BENCHMARK_COLUMNS, strict=True):
         vals = [r[key] for r in results]
         ax.bar(range(len(vals)), vals, color=[f"C{i}" for i in range(len(vals))])
         ax.set_xticks(range(len(vals)), names, rotation=45, ha="right", fontsize=7)

@@ -1,0 +1,46 @@
+"""The benchmark reproduces the golden results recorded before the package redesign (issue 8).
+
+``tests/data/golden_bench_quick.json`` is ``delta-gym bench --quick`` as it came out of the flat 0.1
+package; the layered package must give the same numbers to 1e-9 (relative, and absolute near zero).
+A change that moves them on purpose (a new default mechanism, say) regenerates the file in the same
+commit and says why.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
+
+GOLDEN = Path(__file__).parent / "data" / "golden_bench_quick.json"
+
+
+def _assert_close(expected, actual, where: str) -> None:
+    if isinstance(expected, dict):
+        assert expected.keys() == actual.keys(), where
+        for k in expected:
+            _assert_close(expected[k], actual[k], f"{where}/{k}")
+    elif isinstance(expected, list):
+        assert len(expected) == len(actual), where
+        for i, (e, a) in enumerate(zip(expected, actual, strict=True)):
+            _assert_close(e, a, f"{where}[{i}]")
+    elif isinstance(expected, float) and not isinstance(actual, bool):
+        if math.isnan(expected):
+            assert math.isnan(actual), where
+        else:
+            assert actual == pytest.approx(expected, rel=1e-9, abs=1e-9), where
+    else:
+        assert expected == actual, where
+
+
+def test_quick_benchmark_reproduces_the_golden_results():
+    pytest.importorskip("stable_baselines3")  # the shipped residuals are part of the table
+    golden = json.loads(GOLDEN.read_text())
+    cfg = BenchConfig.quick()
+    assert golden["config"] == cfg.__dict__
+    results = json.loads(json.dumps(run_compensation_benchmark(cfg)))
+    assert [r["controller"] for r in results] == [r["controller"] for r in golden["results"]]
+    for expected, actual in zip(golden["results"], results, strict=True):
+        _assert_close(expected, actual, expected["controller"])
