@@ -266,6 +266,34 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_calibrate)
 
 
+# --- identify ------------------------------------------------------------------------------------
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    """Record excitation data on the simulated device and identify its lumped inertia and friction."""
+    from delta_gym.device.identification import identify
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.identification import identification_table
+
+    with rich_progress(not args.no_progress) as progress:
+        result = identify(duration_s=args.duration, seed=args.seed, calibration=args.calibration, progress=progress)
+    path = result.write(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "identify" / "dynamics.json")
+    con = console()
+    con.print(identification_table(result))
+    con.print(f"wrote {path} (use it with IdentifiedDynamicsController(dynamics='{path}'))")
+    return 0
+
+
+def add_identify(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("identify", help="identify the lumped inertia and friction from simulated excitation data")
+    p.add_argument("--out", metavar="FILE", default=None, help="dynamics JSON (default out/identify/dynamics.json)")
+    p.add_argument("--duration", type=float, default=20.0, help="seconds of excitation")
+    p.add_argument("--seed", type=int, default=555)
+    p.add_argument("--calibration", default=None, help="calibration JSON of the gravity model (default: shipped)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_identify)
+
+
 # --- bench ---------------------------------------------------------------------------------------
 
 
@@ -367,6 +395,7 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_validate,
     add_bench_sim,
     add_calibrate,
+    add_identify,
     add_bench_env,
     add_record,
 ]

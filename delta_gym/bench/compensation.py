@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
+from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.operator.hand import ArmParams
@@ -180,7 +181,8 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
 
 def default_controllers(policy: str | Path | None = None) -> list[Controller]:
     """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
-    inertia feed-forward) and the given policy or every shipped one (e.g. analytic+SAC residual)."""
+    inertia feed-forward at the control rate), calibrated+identified dynamics (the identified inertia
+    and friction fed forward at 1 kHz) and the given policy or every shipped one."""
     ctrls: list[Controller] = [
         StaticController(c, name)
         for c, name in (
@@ -191,6 +193,7 @@ def default_controllers(policy: str | Path | None = None) -> list[Controller]:
         )
     ]
     ctrls.append(FeedforwardController("calibrated"))
+    ctrls.append(IdentifiedDynamicsController("calibrated"))
     for path in [Path(policy)] if policy else shipped_policies():
         try:
             ctrls.append(ResidualPolicyController.load(path))

@@ -1,0 +1,94 @@
+"""The lumped dynamic model, its identification from excitation data and the 1 kHz feed-forward law."""
+
+import json
+
+import numpy as np
+import pytest
+
+from delta_gym.control.dynamics_ff import IdentifiedDynamicsController, IdentifiedDynamicsLaw
+from delta_gym.device.identification import fit_dynamics, identify, zero_phase_lowpass
+from delta_gym.device.servo import ServoState
+from delta_gym.errors import DeltaInputError
+from delta_gym.model.dynamics import LumpedDynamics, load_dynamics, regressor
+from delta_gym.model.kinematics import jacobian
+from delta_gym.model.statics import make_compensator
+
+POSE = np.array([0.2, -0.1, 0.3])
+
+
+def test_torque_is_the_regressor_times_the_parameters():
+    dyn = LumpedDynamics(0.9, 4e-3, 0.05, 1e-3)
+    qd, qdd, acc = np.array([0.5, -0.2, 0.0]), np.array([3.0, 1.0, -2.0]), np.array([0.1, -0.4, 0.3])
+    expected = 0.9 * jacobian(POSE).T @ acc + 4e-3 * qdd + 0.05 * np.tanh(qd / dyn.stiction_speed_radps) + 1e-3 * qd
+    assert np.allclose(dyn.torque(POSE, qd, qdd, acc), expected, atol=1e-15)
+    batch = regressor(np.stack([POSE, POSE]), np.stack([qd, qd]), np.stack([qdd, qdd]), np.stack([acc, acc]))
+    assert batch.shape == (2, 3, 4)
+
+
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf")])
+def test_lumped_dynamics_rejects_bad_values(bad):
+    with pytest.raises(DeltaInputError, match="platform_mass_kg"):
+        LumpedDynamics(bad, 1e-3, 0.0, 0.0)
+
+
+def test_zero_phase_lowpass_has_no_lag():
+    t = np.arange(4000) * 1e-3
+    x = np.sin(2 * np.pi * 1.0 * t)[:, None] * np.ones((1, 3))
+    y = zero_phase_lowpass(x, 1e-3, 12.0)
+    mid = slice(500, 3500)
+    lag = np.argmax(np.correlate(y[mid, 0], x[mid, 0], mode="full")) - (3000 - 1)
+    assert lag == 0 and np.abs(y[mid] - x[mid]).max() < 0.02
+
+
+def test_identification_recovers_the_dynamics_from_encoders_and_commands():
+    """Five seconds of excitation on the nominal device (friction on) identify the moving mass and the
+    Coulomb friction close to what the masses and the datasheet say, and explain most of the torque."""
+    result = identify(duration_s=5.0)
+    ref, dyn = result.reference, result.dynamics
+    assert dyn.platform_mass_kg == pytest.approx(ref["platform_mass_kg"], rel=0.15)
+    assert dyn.coulomb_nm == pytest.approx(ref["coulomb_nm"], rel=0.3)
+    assert ref["disk_inertia_kgm2"] < dyn.disk_inertia_kgm2 < 3 * ref["disk_inertia_kgm2"]  # + the bars' upper parts
+    assert result.explained_fraction > 0.9
+
+
+def test_fit_rejects_mismatched_data():
+    grav = make_compensator("analytic")
+    with pytest.raises(DeltaInputError):
+        fit_dynamics(np.zeros((100, 3)), np.zeros((99, 3)), grav, 1e-3, grav.params)
+
+
+def test_shipped_dynamics_load_and_bad_files_are_refused(tmp_path):
+    dyn = load_dynamics()
+    assert dyn.platform_mass_kg > 0.5
+    path = dyn.write(tmp_path / "d.json", note="test")
+    assert load_dynamics(path) == dyn
+    (tmp_path / "bad.json").write_text(json.dumps({"masses": {}}))
+    with pytest.raises(DeltaInputError, match="not a dynamics file"):
+        load_dynamics(tmp_path / "bad.json")
+
+
+def _state(f_des=(0.0, 0.0, 0.0), time_s=0.0, vel=(0.0, 0.0, 0.0)) -> ServoState:
+    z = np.zeros(3)
+    qd = np.array([1.0, -1.0, 0.5])
+    return ServoState(time_s, POSE.copy(), qd, np.array([2.0, 0.0, 0.0]), z, np.array(vel), np.array(f_des), z, z, z, z)
+
+
+def test_law_feeds_friction_forward_and_switches_off_in_contact():
+    law = IdentifiedDynamicsLaw(LumpedDynamics(0.9, 4e-3, 0.05, 0.0), inertia_gain=0.0, friction_gain=1.0)
+    tau = law.torque(_state())
+    assert np.allclose(tau, 0.05 * np.tanh(np.array([1.0, -1.0, 0.5]) / 0.2))
+    assert np.array_equal(law.torque(_state(f_des=(0.0, 0.0, 2.0), time_s=1e-3)), np.zeros(3))
+
+
+def test_law_estimates_the_handle_acceleration_from_its_velocity():
+    law = IdentifiedDynamicsLaw(LumpedDynamics(1.0, 0.0, 0.0, 0.0), inertia_gain=1.0, friction_gain=0.0)
+    for k in range(200):  # a steady 1 m/s^2 along +x
+        tau = law.torque(_state(time_s=k * 1e-3, vel=(k * 1e-3, 0.0, 0.0)))
+    assert np.allclose(tau, jacobian(POSE).T @ np.array([1.0, 0.0, 0.0]), rtol=1e-3)
+
+
+def test_controller_carries_its_law():
+    ctrl = IdentifiedDynamicsController()
+    assert isinstance(ctrl.residual_law, IdentifiedDynamicsLaw)
+    assert np.array_equal(ctrl.act(np.zeros(24)), np.zeros(3))
+    assert "identified" in ctrl.name
