@@ -3,9 +3,11 @@
 ``tests/data/golden_bench_quick.json`` is ``delta-gym bench --quick`` as it came out of the flat 0.1
 package; the layered package must give the same numbers to 1e-9 (relative, and absolute near zero).
 A change that moves them on purpose (a new default mechanism, say) regenerates the file in the same
-commit and says why.
+commit and says why; so far: the identified-dynamics row and the Z-width columns were added (issue 10),
+every other number is still the 0.1 package's.
 """
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -39,7 +41,7 @@ def test_quick_benchmark_reproduces_the_golden_results():
     pytest.importorskip("stable_baselines3")  # the shipped residuals are part of the table
     golden = json.loads(GOLDEN.read_text())
     cfg = BenchConfig.quick()
-    assert golden["config"] == cfg.__dict__
+    assert golden["config"] == json.loads(json.dumps(dataclasses.asdict(cfg)))
     results = json.loads(json.dumps(run_compensation_benchmark(cfg)))
     assert [r["controller"] for r in results] == [r["controller"] for r in golden["results"]]
     for expected, actual in zip(golden["results"], results, strict=True):

@@ -11,7 +11,9 @@ Metrics (per controller; SI units, forces in N):
   space (the nominal device, friction on); ``apparent_mass_kg``: slope of a least-squares fit of the
   felt force against the handle's acceleration;
 - ``drift_mmps``: mean speed of the released handle over 1 s from rest (friction on);
-- ``wall_rms_n``: RMS of felt force minus F_des while in contact with the virtual wall.
+- ``wall_rms_n``: RMS of felt force minus F_des while in contact with the virtual wall;
+- ``zwidth_b<B>_npm``: the stiffest wall (N/m) rendered without buzz to a tapping hand at wall damping
+  B N s/m (``bench.zwidth``, Colgate and Brown's Z-width).
 
 Held-out seeds start at BENCH_SEED_BASE; training uses seeds below 100,000.
 """
@@ -19,11 +21,12 @@ Held-out seeds start at BENCH_SEED_BASE; training uses seeds below 100,000.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from delta_gym.bench.zwidth import ZWidthConfig, z_width
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
@@ -48,10 +51,13 @@ class BenchConfig:
     drift_points: int = 8
     episode_s: float = 4.0
     seed_base: int = BENCH_SEED_BASE
+    zwidth: ZWidthConfig | None = field(default_factory=ZWidthConfig)  # None: skip the Z-width search
 
     @classmethod
     def quick(cls) -> BenchConfig:
-        return cls(episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=2, episode_s=1.0)
+        return cls(
+            episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=2, episode_s=1.0, zwidth=ZWidthConfig.quick()
+        )
 
 
 def grid_points(cfg: BenchConfig) -> np.ndarray:
@@ -175,6 +181,9 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         steps += r["contact_steps"].sum()
     env.close()
     out["wall_rms_n"] = float(math.sqrt(sq / steps)) if steps else float("nan")
+    if cfg.zwidth is not None:
+        for damping, stiffness in z_width(controller, cfg.zwidth, calibration).items():
+            out[f"zwidth_b{damping:g}_npm"] = stiffness
     out["series"] = series
     return out
 

@@ -26,13 +26,18 @@ from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 FEEDFORWARD_GAINS = {"inertia_gain": 0.7, "friction_gain": 0.6}
 #: |F_des| above which the law is off (N): the handle is in contact with a virtual object.
 CONTACT_FORCE_N = 1e-6
+#: After the last contact the law fades back in linearly over this time (s): an impact's bounces
+#: make and break contact within tens of milliseconds, and a feed-forward switched on between them
+#: on the impact's acceleration estimate kicks the handle.
+CONTACT_FADE_S = 0.15
 #: Cutoff of the handle-acceleration estimate (Hz), that of the servo's joint acceleration.
 HANDLE_ACCEL_CUTOFF_HZ = 20.0
 
 
 class IdentifiedDynamicsLaw:
     """A 1 kHz residual law: ``inertia_gain`` (m_P J^T a_P + I_d alpha_ddot) + ``friction_gain``
-    (F_c tanh(alpha_dot / v_s) + b alpha_dot), zero while the world renders a force."""
+    (F_c tanh(alpha_dot / v_s) + b alpha_dot), zero while the world renders a force and faded back in
+    over ``CONTACT_FADE_S`` after the last contact."""
 
     def __init__(
         self,
@@ -51,6 +56,7 @@ class IdentifiedDynamicsLaw:
         self._prev_time_s: float | None = None
         self._prev_vel = np.zeros(3)
         self._acc = np.zeros(3)
+        self._last_contact_s = -math.inf
 
     def torque(self, state: ServoState) -> np.ndarray:
         vel = state.handle_vel_mps
@@ -61,13 +67,17 @@ class IdentifiedDynamicsLaw:
         self._prev_time_s, self._prev_vel = state.time_s, vel
         f = state.f_des_n
         if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] > CONTACT_FORCE_N**2:
+            self._last_contact_s = state.time_s
+            return np.zeros(3)
+        fade = min(1.0, (state.time_s - self._last_contact_s) / CONTACT_FADE_S)
+        if fade <= 0.0:
             return np.zeros(3)
         d = self.dynamics
         qd = state.alpha_dot_radps
         inertia = d.platform_mass_kg * (jacobian(state.alpha_rad, self.params).T @ self._acc)
         inertia = inertia + d.disk_inertia_kgm2 * state.alpha_ddot_radps2
         friction = d.coulomb_nm * np.tanh(qd / d.stiction_speed_radps) + d.viscous_nms * qd
-        return self.inertia_gain * inertia + self.friction_gain * friction
+        return fade * (self.inertia_gain * inertia + self.friction_gain * friction)
 
 
 class IdentifiedDynamicsController:

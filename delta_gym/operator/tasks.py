@@ -160,3 +160,46 @@ class FixedPointTask(Task):
 
 #: The tasks a ``DeltaHapticEnv`` accepts by name.
 TASKS: dict[str, type[Task]] = {"free": FreeSpaceTask, "hold": HoldTask, "wall": WallTask}
+
+
+class TapTask(Task):
+    """The operator taps a horizontal virtual wall: from ``start_m`` (default the workspace centre),
+    down to ``depth_m`` into a wall ``gap_m`` below, a hold, back up and a pause, again and again.
+    No randomness: the Z-width benchmark bisects the wall's stiffness on the same taps."""
+
+    name = "tap"
+
+    def __init__(
+        self,
+        params: DeltaParams = DEFAULT_PARAMS,
+        stiffness_npm: float = 1500.0,
+        damping_nspm: float = 2.0,
+        start_m: tuple[float, float, float] | None = None,
+        gap_m: float = 0.01,
+        depth_m: float = 0.01,
+        press_s: float = 0.25,
+        hold_s: float = 0.35,
+        pause_s: float = 0.15,
+    ) -> None:
+        super().__init__(params)
+        self.stiffness_npm, self.damping_nspm = stiffness_npm, damping_nspm
+        self.start_m = np.array(WORKSPACE_CENTRE_M if start_m is None else start_m, dtype=float)
+        self.gap_m, self.depth_m = float(gap_m), float(depth_m)
+        self.press_s, self.hold_s, self.pause_s = float(press_s), float(hold_s), float(pause_s)
+
+    @property
+    def wall_z_m(self) -> float:
+        return float(self.start_m[2] - self.gap_m)
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        bottom = self.start_m - np.array([0.0, 0.0, self.gap_m + self.depth_m])
+        targets, reaches, pauses = [], [], []
+        t = 0.0
+        while t < duration_s:
+            targets += [bottom, self.start_m]
+            reaches += [self.press_s, self.press_s]
+            pauses += [self.hold_s, self.pause_s]
+            t += 2 * self.press_s + self.hold_s + self.pause_s
+        motion = MinimumJerkPath.from_reaches(self.start_m, targets, reaches, pauses)
+        wall = VirtualWall([0.0, 0.0, self.wall_z_m], [0.0, 0.0, 1.0], self.stiffness_npm, self.damping_nspm)
+        return Episode(self.start_m.copy(), motion, wall)

@@ -27,19 +27,24 @@ BENCHMARK_COLUMNS = [
 ]
 
 
+def zwidth_columns(results: list[dict]) -> list[tuple[str, str]]:
+    """The Z-width columns the results carry (one per wall damping), as (key, label)."""
+    keys = [k for k in results[0] if k.startswith("zwidth_b")] if results else []
+    return [(k, f"Z-width b={k[len('zwidth_b') : -len('_npm')]} N/m") for k in keys]
+
+
 def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
-    """One row per controller, the columns of BENCHMARK_COLUMNS."""
+    """One row per controller, the columns of BENCHMARK_COLUMNS and the Z-width ones."""
     table = Table(
         title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
     )
     table.add_column("controller")
-    for _, label in BENCHMARK_COLUMNS:
+    zcols = zwidth_columns(results)
+    for _, label in BENCHMARK_COLUMNS + zcols:
         table.add_column(label, justify="right")
     for r in results:
-        table.add_row(
-            r["controller"],
-            *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in BENCHMARK_COLUMNS],
-        )
+        cells = [f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in BENCHMARK_COLUMNS]
+        table.add_row(r["controller"], *cells, *(f"{r[k]:,.0f}" for k, _ in zcols))
     return table
 
 

@@ -1,0 +1,138 @@
+"""Z-width (Colgate and Brown 1994): the stiffest virtual wall a controller renders stably.
+
+A tapping hand (``operator.tasks.TapTask``) presses 10 mm into a horizontal wall, holds 0.5 s, lifts
+and pauses, twice in 2.4 s. A wall counts as stable when, over the settled part of every hold (the
+last half, after the impact's bounces have had time to die out), the handle stays on the wall and
+the rendered force does not buzz: its RMS above a 20 Hz zero-phase low-pass stays below
+``buzz_limit_n``. An unstable wall chatters against the hand (a limit cycle through the encoder
+quantisation and the loop delay) or bounces it off. The largest stable stiffness is found by
+bisection on log K between ``k_min_npm`` and ``k_max_npm``, at each wall damping of
+``dampings_nspm``. The force is read at the servo rate, by a probe wrapped around the controller's own 1 kHz law.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from delta_gym.control import Controller
+from delta_gym.device.identification import zero_phase_lowpass
+from delta_gym.device.servo import ResidualLaw, ServoState
+from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.operator.tasks import TapTask
+
+#: Cutoff below which force changes count as the wall's shape rather than buzz (Hz).
+BUZZ_CUTOFF_HZ = 20.0
+#: Seed of the tapping episodes (the task is deterministic; the seed only fixes the env's generator).
+ZWIDTH_SEED = 1_000_900
+
+
+@dataclass(frozen=True)
+class ZWidthConfig:
+    """Bisection range and stability criterion of the Z-width search."""
+
+    dampings_nspm: tuple[float, ...] = (0.0, 5.0)
+    k_min_npm: float = 500.0
+    k_max_npm: float = 64_000.0
+    iterations: int = 6
+    episode_s: float = 2.4
+    hold_s: float = 0.5
+    settled_fraction: float = 0.5
+    buzz_limit_n: float = 0.1
+    contact_fraction: float = 0.5
+
+    @classmethod
+    def quick(cls) -> ZWidthConfig:
+        return cls(dampings_nspm=(0.0,), iterations=2, episode_s=1.2)
+
+
+class _ForceProbe:
+    """A residual law that records the rendered normal force every servo tick, then defers to the
+    controller's own law (if any)."""
+
+    def __init__(self, inner: ResidualLaw | None) -> None:
+        self.inner = inner
+        self.time_s: list[float] = []
+        self.force_n: list[float] = []
+
+    def reset(self) -> None:
+        self.time_s, self.force_n = [], []
+        if self.inner is not None:
+            self.inner.reset()
+
+    def torque(self, state: ServoState) -> np.ndarray:
+        self.time_s.append(state.time_s)
+        self.force_n.append(float(state.f_des_n[2]))
+        return self.inner.torque(state) if self.inner is not None else np.zeros(3)
+
+
+def wall_is_stable(
+    controller: Controller,
+    stiffness_npm: float,
+    damping_nspm: float,
+    cfg: ZWidthConfig = ZWidthConfig(),
+    calibration: str | None = None,
+) -> bool:
+    """Tap a wall of the given stiffness and damping; True if it renders without chatter (module docstring)."""
+    task = TapTask(stiffness_npm=stiffness_npm, damping_nspm=damping_nspm, hold_s=cfg.hold_s)
+    probe = _ForceProbe(getattr(controller, "residual_law", None))
+    env = DeltaHapticEnv(
+        task=task,
+        compensator=controller.compensator,
+        calibration=calibration,
+        force_sensor=bool(getattr(controller, "force_sensor", False)),
+        episode_s=cfg.episode_s,
+        residual_law=probe,
+    )
+    try:
+        obs, _ = env.reset(seed=ZWIDTH_SEED)
+        controller.reset()
+        for _ in range(round(cfg.episode_s * env.control_hz)):
+            obs, _, terminated, _, _ = env.step(controller.act(obs))
+            if terminated:
+                return False
+    finally:
+        env.close()
+    t, f = np.asarray(probe.time_s), np.asarray(probe.force_n)
+    cycle = 2 * task.press_s + task.hold_s + task.pause_s
+    settled = np.zeros(len(t), dtype=bool)
+    start = task.press_s + (1.0 - cfg.settled_fraction) * task.hold_s
+    while start < cfg.episode_s:
+        settled |= (t >= start) & (t <= start + cfg.settled_fraction * task.hold_s)
+        start += cycle
+    return wall_buzz_n(f, settled, cfg.contact_fraction, env.dt_s) <= cfg.buzz_limit_n
+
+
+def wall_buzz_n(force_n: np.ndarray, window: np.ndarray, contact_fraction: float, dt_s: float) -> float:
+    """RMS of the rendered force above a 20 Hz zero-phase low-pass over ``window`` (N): the buzz a
+    chattering wall makes. Infinite when the handle is off the wall for more than ``1 -
+    contact_fraction`` of the window (bounced off)."""
+    held = force_n[window]
+    if len(held) == 0 or np.mean(held > 0.0) < contact_fraction:
+        return math.inf
+    smooth = zero_phase_lowpass(force_n[:, None], dt_s, BUZZ_CUTOFF_HZ)[:, 0]
+    return float(np.sqrt(np.mean((held - smooth[window]) ** 2)))
+
+
+def z_width(controller: Controller, cfg: ZWidthConfig = ZWidthConfig(), calibration: str | None = None) -> dict:
+    """The largest stable wall stiffness (N/m) at each damping of ``cfg``: ``{damping: stiffness}``.
+    0 when even ``k_min_npm`` chatters; ``k_max_npm`` when nothing up to it does."""
+    out = {}
+    for b in cfg.dampings_nspm:
+        lo, hi = math.log(cfg.k_min_npm), math.log(cfg.k_max_npm)
+        if not wall_is_stable(controller, cfg.k_min_npm, b, cfg, calibration):
+            out[b] = 0.0
+            continue
+        if wall_is_stable(controller, cfg.k_max_npm, b, cfg, calibration):
+            out[b] = cfg.k_max_npm
+            continue
+        for _ in range(cfg.iterations):
+            mid = 0.5 * (lo + hi)
+            if wall_is_stable(controller, math.exp(mid), b, cfg, calibration):
+                lo = mid
+            else:
+                hi = mid
+        out[b] = math.exp(lo)
+    return out
