@@ -71,6 +71,26 @@ class ArmParams:
 
 DEFAULT_ARM = ArmParams()
 
+#: Ranges of the operators ``draw_arm`` draws, (low, high) per ArmParams field: lighter and heavier
+#: arms around the HapticMaster fit, and grips from relaxed to firm (grip impedance rises with grip
+#: force, Hasser and Cutkosky).
+ARM_RANGES: dict[str, tuple[float, float]] = {
+    "mass_kg": (0.4, 1.2),
+    "damping_nspm": (4.0, 12.0),
+    "stiffness_npm": (90.0, 250.0),
+    "grip_stiffness_npm": (250.0, 1500.0),
+    "grip_damping_nspm": (2.5, 12.0),
+}
+
+
+def draw_arm(rng: np.random.Generator, ranges: dict[str, tuple[float, float]] | None = None) -> ArmParams:
+    """An operator drawn uniformly from ``ranges`` (default ARM_RANGES; missing fields keep DEFAULT_ARM's)."""
+    ranges = ARM_RANGES if ranges is None else ranges
+    unknown = set(ranges) - {f.name for f in fields(ArmParams)}
+    if unknown:
+        raise DeltaInputError(f"unknown ArmParams fields in ranges: {sorted(unknown)}")
+    return ArmParams(**{name: float(rng.uniform(lo, hi)) for name, (lo, hi) in ranges.items()})
+
 
 # ----------------------------------------------------------------------------------------------
 # The hand

@@ -16,6 +16,7 @@ from delta_gym.errors import MotionGenerationError
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.trajectory import MinimumJerkPath, SpeedClass, hold_motion, reaching_motion
 from delta_gym.model.workspace import safe_points_in_ball, safe_segments
+from delta_gym.operator.hand import ARM_RANGES, ArmParams, draw_arm
 from delta_gym.operator.world import FreeSpace, VirtualEnvironment, VirtualWall
 
 #: Centre of the region where episodes start: on the X axis, where a ball of 8 cm radius is usable.
@@ -28,11 +29,16 @@ TARGET_MARGIN_RAD = np.deg2rad(8.0)
 
 @dataclass
 class Episode:
-    """What a task gives for one episode."""
+    """What a task gives for one episode: where it starts, what the operator intends, what the world
+    renders; optionally when the operator lets go of the handle (s from the start; None: never) and
+    the operator's own arm and grip (None: the env's)."""
 
     start_m: np.ndarray
     motion: MinimumJerkPath
     world: VirtualEnvironment
+    release_s: float | None = None
+    arm: ArmParams | None = None
+    kind: str = ""  # what a mixed task drew (MixTask.KINDS), for per-kind statistics
 
 
 def random_start(
@@ -100,26 +106,42 @@ class HoldTask(Task):
 
 
 class WallTask(Task):
-    """A horizontal virtual wall (a floor, normal +Z) a little below the start; the operator
-    repeatedly reaches down into it by 5-20 mm (intending to go through, as one pushes on a
-    table) and back up above it."""
+    """A virtual wall a little in front of the start; the operator repeatedly reaches into it by
+    5-20 mm (intending to go through, as one pushes on a table) and back out.
+
+    By default the wall is a floor (normal +Z) 1-3 cm below the start. ``normal`` turns it (a unit
+    vector pointing to the free side), ``normal=None`` draws a random orientation per episode, and
+    ``stiffness_npm`` / ``damping_nspm`` given as (low, high) ranges are drawn per episode too."""
 
     name = "wall"
 
     def __init__(
         self,
         params: DeltaParams = DEFAULT_PARAMS,
-        stiffness_npm: float = 1500.0,
-        damping_nspm: float = 2.0,
+        stiffness_npm: float | tuple[float, float] = 1500.0,
+        damping_nspm: float | tuple[float, float] = 2.0,
         depth_m: tuple[float, float] = (0.005, 0.02),
         reach_time_s: tuple[float, float] = (0.4, 1.0),
         pause_s: tuple[float, float] = (0.2, 0.6),
+        normal: tuple[float, float, float] | None = (0.0, 0.0, 1.0),
     ) -> None:
         super().__init__(params)
         self.stiffness_npm, self.damping_nspm = stiffness_npm, damping_nspm
         self.depth_m, self.reach_time_s, self.pause_s = depth_m, reach_time_s, pause_s
+        self.normal = None if normal is None else tuple(float(v) for v in normal)
+
+    def _wall_constants(self, rng: np.random.Generator) -> tuple[float, float]:
+        k, b = self.stiffness_npm, self.damping_nspm
+        k = float(rng.uniform(*k)) if isinstance(k, tuple) else float(k)
+        b = float(rng.uniform(*b)) if isinstance(b, tuple) else float(b)
+        return k, b
 
     def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        if self.normal == (0.0, 0.0, 1.0):
+            return self._sample_floor(rng, duration_s)
+        return self._sample_oriented(rng, duration_s)
+
+    def _sample_floor(self, rng: np.random.Generator, duration_s: float) -> Episode:
         for _ in range(50):
             start = random_start(rng, self.params)
             wall_z = start[2] - rng.uniform(0.01, 0.03)
@@ -140,8 +162,40 @@ class WallTask(Task):
                 here, down = target, not down
             if ok:
                 motion = MinimumJerkPath.from_reaches(start, targets, reaches, pauses)
-                wall = VirtualWall([0.0, 0.0, wall_z], [0.0, 0.0, 1.0], self.stiffness_npm, self.damping_nspm)
+                k, b = self._wall_constants(rng)
+                wall = VirtualWall([0.0, 0.0, wall_z], [0.0, 0.0, 1.0], k, b)
                 return Episode(start, motion, wall)
+        raise MotionGenerationError("no usable wall episode found")
+
+    def _sample_oriented(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        for _ in range(50):
+            start = random_start(rng, self.params)
+            n = rng.standard_normal(3) if self.normal is None else np.array(self.normal)
+            n = n / np.linalg.norm(n)
+            # Two tangents of the wall, for the sideways jitter of each reach.
+            t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+            t1 /= np.linalg.norm(t1)
+            t2 = np.cross(n, t1)
+            point = start - rng.uniform(0.01, 0.03) * n
+            targets, reaches, pauses = [], [], []
+            t, here, inward = 0.0, start, True
+            ok = True
+            while t < duration_s:
+                side = (here - point) - ((here - point) @ n) * n + rng.uniform(-0.01, 0.01, size=2) @ np.stack([t1, t2])
+                depth = -rng.uniform(*self.depth_m) if inward else rng.uniform(0.01, 0.02)
+                target = point + side + depth * n
+                if not safe_segments(here, target, self.params, TARGET_MARGIN_RAD):
+                    ok = False
+                    break
+                targets.append(target)
+                reaches.append(rng.uniform(*self.reach_time_s))
+                pauses.append(rng.uniform(*self.pause_s))
+                t += reaches[-1] + pauses[-1]
+                here, inward = target, not inward
+            if ok:
+                motion = MinimumJerkPath.from_reaches(start, targets, reaches, pauses)
+                k, b = self._wall_constants(rng)
+                return Episode(start, motion, VirtualWall(point, n, k, b))
         raise MotionGenerationError("no usable wall episode found")
 
 
@@ -156,10 +210,6 @@ class FixedPointTask(Task):
 
     def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
         return Episode(self.point_m.copy(), MinimumJerkPath.hold(self.point_m, duration_s), FreeSpace())
-
-
-#: The tasks a ``DeltaHapticEnv`` accepts by name.
-TASKS: dict[str, type[Task]] = {"free": FreeSpaceTask, "hold": HoldTask, "wall": WallTask}
 
 
 class TapTask(Task):
@@ -203,3 +253,65 @@ class TapTask(Task):
         motion = MinimumJerkPath.from_reaches(self.start_m, targets, reaches, pauses)
         wall = VirtualWall([0.0, 0.0, self.wall_z_m], [0.0, 0.0, 1.0], self.stiffness_npm, self.damping_nspm)
         return Episode(self.start_m.copy(), motion, wall)
+
+
+class MixTask(Task):
+    """The training world of a residual that must work everywhere: each episode draws one of
+
+    - ``free``: reaches of 2-10 cm at any speed;
+    - ``flick``: short fast reaches (1-4 cm in 0.15-0.3 s);
+    - ``long``: 8-12 cm reaches;
+    - ``wall``: a wall of random orientation, stiffness in ``wall_stiffness_npm`` and damping in
+      ``wall_damping_nspm``;
+    - ``hold``: a still hand;
+
+    with probabilities ``weights``, an operator drawn from ``arm_ranges`` (``operator.hand.draw_arm``;
+    None keeps the env's) and, with probability ``let_go_probability``, a release of the handle at a
+    time uniform in ``let_go_s``. All of these are public: build any one case by passing one kind a
+    weight of 1."""
+
+    name = "mix"
+    KINDS = ("free", "flick", "long", "wall", "hold")
+
+    def __init__(
+        self,
+        params: DeltaParams = DEFAULT_PARAMS,
+        weights: dict[str, float] | None = None,
+        wall_stiffness_npm: tuple[float, float] = (1000.0, 4000.0),
+        wall_damping_nspm: tuple[float, float] = (0.0, 5.0),
+        let_go_probability: float = 0.25,
+        let_go_s: tuple[float, float] = (0.5, 3.0),
+        arm_ranges: dict[str, tuple[float, float]] | None = ARM_RANGES,
+    ) -> None:
+        super().__init__(params)
+        weights = dict(weights or {"free": 0.3, "flick": 0.1, "long": 0.1, "wall": 0.35, "hold": 0.15})
+        unknown = set(weights) - set(self.KINDS)
+        total = sum(weights.values())
+        if unknown or not total > 0 or any(w < 0 for w in weights.values()):
+            raise MotionGenerationError(f"weights must be non-negative over {self.KINDS}, got {weights}")
+        if not 0.0 <= let_go_probability <= 1.0:
+            raise MotionGenerationError(f"let_go_probability must be in [0, 1], got {let_go_probability}")
+        self.weights = {k: weights.get(k, 0.0) / total for k in self.KINDS}
+        self.let_go_probability, self.let_go_s = float(let_go_probability), let_go_s
+        self.arm_ranges = arm_ranges
+        self.tasks: dict[str, Task] = {
+            "free": FreeSpaceTask(params),
+            "flick": FreeSpaceTask(params, amplitude_m=(0.01, 0.04), reach_time_s=(0.15, 0.3), pause_s=(0.1, 0.4)),
+            "long": FreeSpaceTask(params, amplitude_m=(0.08, 0.12), reach_time_s=(0.5, 1.5)),
+            "wall": WallTask(params, wall_stiffness_npm, wall_damping_nspm, normal=None),
+            "hold": HoldTask(params),
+        }
+
+    def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
+        kind = str(rng.choice(self.KINDS, p=[self.weights[k] for k in self.KINDS]))
+        episode = self.tasks[kind].sample(rng, duration_s)
+        if self.arm_ranges is not None:
+            episode.arm = draw_arm(rng, self.arm_ranges)
+        if rng.uniform() < self.let_go_probability:
+            episode.release_s = float(rng.uniform(*self.let_go_s))
+        episode.kind = kind
+        return episode
+
+
+#: The tasks a ``DeltaHapticEnv`` accepts by name.
+TASKS: dict[str, type[Task]] = {"free": FreeSpaceTask, "hold": HoldTask, "wall": WallTask, "mix": MixTask}
