@@ -343,7 +343,13 @@ def test_zero_control_rate_raises_input_error():
 
 
 def test_registered_ids():
-    assert set(ENV_IDS) == {"DeltaHaptic-v0", "DeltaHapticWall-v0", "DeltaHapticHold-v0", "DeltaHapticRandomized-v0"}
+    assert set(ENV_IDS) == {
+        "DeltaHaptic-v0",
+        "DeltaHapticWall-v0",
+        "DeltaHapticHold-v0",
+        "DeltaHapticRandomized-v0",
+        "DeltaHapticMix-v0",
+    }
     assert set(ENV_IDS) <= set(delta_gym.ENV_IDS)
     for env_id in ENV_IDS:
         assert gym.spec(env_id).max_episode_steps == MAX_EPISODE_STEPS
@@ -525,5 +531,41 @@ def test_nominal_env_has_no_dynamics_draws():
         _, info = env.reset(seed=0)
         assert "dynamics" not in info
         assert env.unwrapped.sim.drive == env.unwrapped.nominal_drive
+    finally:
+        env.close()
+
+
+# -- the mixed training world --------------------------------------------------------------------------
+def test_mix_env_lets_go_and_changes_operators():
+    """DeltaHapticMix-v0 draws operators and releases; after a release the hand applies no force and
+    the step's cost is the handle's speed."""
+    from delta_gym.operator.tasks import MixTask
+
+    task = MixTask(weights={"free": 1.0}, let_go_probability=1.0, let_go_s=(0.3, 0.3))
+    env = DeltaHapticEnv(task=task, episode_s=1.0)
+    try:
+        _, _ = env.reset(seed=3)
+        drawn = env.hand.params
+        released = []
+        for _ in range(60):
+            _, reward, term, _, info = env.step(np.zeros(3, dtype=np.float32))
+            released.append(info["released"])
+            if info["released"]:
+                assert np.array_equal(info["felt_force_n"], np.zeros(3))
+                speed = np.linalg.norm(info["handle_vel_mps"])
+                assert reward <= 0.0 and (speed > 0 or reward == pytest.approx(-0.0))
+            assert not term
+        assert not released[0] and released[-1] and released.index(True) in (29, 30)
+        env.reset(seed=4)
+        assert env.hand.params != drawn  # another operator
+    finally:
+        env.close()
+
+
+def test_mix_env_is_registered_and_passes_check_env():
+    env = _make("DeltaHapticMix-v0")
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+        assert env.unwrapped.randomize and env.unwrapped.task.name == "mix"
     finally:
         env.close()

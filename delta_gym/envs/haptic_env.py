@@ -58,7 +58,10 @@ class DeltaHapticEnv(gym.Env):
         force_scale_n, action_penalty, failure_penalty, max_step_cost: the reward (``reward.Reward``).
         randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
         force_sensor: add the measured hand force to the observation.
-        operator: False releases the handle (no hand force): for drift measurements.
+        operator: False releases the handle (no hand force): for drift measurements. A task's episode
+            may also let go mid-episode (``Episode.release_s``) and bring its own operator
+            (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
+            force error (``reward.Reward.release_speed_scale_mps``).
         velocity_cutoff_hz, accel_cutoff_hz: the servo loop's estimators.
         params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver.
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
@@ -130,6 +133,7 @@ class DeltaHapticEnv(gym.Env):
             accel_cutoff_hz,
             residual_law,
         )
+        self.arm = arm
         self.hand = OperatorHand(arm)
         self.layout = ObservationLayout(self.nominal_drive.joint_torque_limit_nm, self.force_sensor)
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
@@ -140,6 +144,7 @@ class DeltaHapticEnv(gym.Env):
         self._world_active = False
         self._last_action = np.zeros(3)
         self._hand_force = np.zeros(3)
+        self._release_s = math.inf
         self._dynamics: dict[str, float] = {}
 
     @property
@@ -167,7 +172,11 @@ class DeltaHapticEnv(gym.Env):
         self._episode = episode
         self._world_active = isinstance(episode.world, VirtualWall)
         self.sim.reset(inverse_kinematics(episode.start_m, self.params))
+        arm = episode.arm if episode.arm is not None else self.arm
+        if self.hand.params != arm:
+            self.hand = OperatorHand(arm)
         self.hand.reset(episode.motion, position_m=self.sim.handle_pos_m)
+        self._release_s = math.inf if episode.release_s is None else float(episode.release_s)
         self._last_action = np.zeros(3)
         self._hand_force = np.zeros(3)
         self.servo.reset(episode.world if self._world_active else None)
@@ -192,17 +201,24 @@ class DeltaHapticEnv(gym.Env):
         saturated = False
         failure = None
         f_felt = np.zeros(3)
+        speed_weight = (self.reward.force_scale_n / self.reward.release_speed_scale_mps) ** 2
+        holding = self.operator
         try:
             for _ in range(self.n_substeps):
                 f_des = state.f_des_n
-                f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps) if self.operator else np.zeros(3)
-                if self.operator:
+                holding = self.operator and sim.time_s < self._release_s
+                f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps) if holding else np.zeros(3)
+                if holding:
                     sim.apply_handle_force(f_hand)
                 servo.tick()
                 saturated |= bool(sim.saturated.any())
                 f_felt = -f_hand
-                e = f_felt - f_des
-                e2 = float(e @ e)
+                if holding or not self.operator:
+                    e = f_felt - f_des
+                    e2 = float(e @ e)
+                else:  # let go: a transparent device leaves the released handle where it is
+                    v = sim.handle_vel_mps
+                    e2 = speed_weight * float(v @ v)
                 err_sq += e2
                 if self._world_active and f_des.any():
                     contact_sq += e2
@@ -236,6 +252,7 @@ class DeltaHapticEnv(gym.Env):
             "contact_error_sq_sum": contact_sq,
             "contact_steps": contact_steps,
             "time_s": sim.time_s,
+            "released": bool(self.operator and not holding),  # during the last physics step
         }
         # Torques and F_des in info are the controller's current command (from the encoder reading
         # after this step), as in the observation; the felt force is the last physics step's.

@@ -12,6 +12,7 @@ ENV_IDS: dict[str, dict] = {
     "DeltaHapticWall-v0": {"task": "wall"},
     "DeltaHapticHold-v0": {"task": "hold"},
     "DeltaHapticRandomized-v0": {"task": "free", "randomize": True},
+    "DeltaHapticMix-v0": {"task": "mix", "randomize": True},
 }
 
 

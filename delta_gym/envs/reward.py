@@ -2,7 +2,9 @@
 
 Reward per control step: -mean over its physics steps of ||F_felt - F_des||^2 / force_scale_n^2,
 capped at ``max_step_cost``, minus ``action_penalty * ||a||^2``; F_felt is the force the handle
-applies to the hand. A failed step (workspace left, singularity, simulation error) terminates the
+applies to the hand. After the operator lets go of the handle, the squared handle speed over
+``release_speed_scale_mps`` squared takes the force error's place: a released handle should stay
+where it is. A failed step (workspace left, singularity, simulation error) terminates the
 episode with ``failure_penalty``. The cap and the penalty make ending an episode never pay: with an
 uncapped cost and a penalty of 10, a policy whose steps cost more than 1 gained by crashing at
 gamma = 0.9 (a first SAC run learned exactly that); now the penalty is at least the largest
@@ -33,6 +35,8 @@ class Reward:
     action_penalty: float = 0.01
     failure_penalty: float = 100.0
     max_step_cost: float = 10.0
+    #: After the operator lets go, a handle speed of this much costs as much as 1 force_scale_n of error.
+    release_speed_scale_mps: float = 0.02
 
     def step(self, mean_sq_error_n2: float, action: np.ndarray, failed: bool) -> float:
         """Reward of one control step from the mean squared force error (N^2) over its physics steps."""
