@@ -3,8 +3,10 @@
 ``tests/data/golden_bench_quick.json`` is ``delta-gym bench --quick`` as it came out of the flat 0.1
 package; the layered package must give the same numbers to 1e-9 (relative, and absolute near zero).
 A change that moves them on purpose (a new default mechanism, say) regenerates the file in the same
-commit and says why; so far: the identified-dynamics row and the Z-width columns were added (issue 10),
-every other number is still the 0.1 package's.
+commit and says why (``python tests/test_golden.py`` writes it); so far the identified-dynamics row was
+added (issue 10), every other number is still the 0.1 package's. The golden run leaves out the
+Z-width search and the extended world (flicks, long reaches, other walls, let-go), which have tests of
+their own, to keep CI short.
 """
 
 import dataclasses
@@ -17,6 +19,11 @@ import pytest
 from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
 
 GOLDEN = Path(__file__).parent / "data" / "golden_bench_quick.json"
+
+
+def golden_config() -> BenchConfig:
+    """``delta-gym bench --quick`` without the Z-width search and the extended world."""
+    return dataclasses.replace(BenchConfig.quick(), zwidth=None, extended=False)
 
 
 def _assert_close(expected, actual, where: str) -> None:
@@ -40,9 +47,17 @@ def _assert_close(expected, actual, where: str) -> None:
 def test_quick_benchmark_reproduces_the_golden_results():
     pytest.importorskip("stable_baselines3")  # the shipped residuals are part of the table
     golden = json.loads(GOLDEN.read_text())
-    cfg = BenchConfig.quick()
+    cfg = golden_config()
     assert golden["config"] == json.loads(json.dumps(dataclasses.asdict(cfg)))
     results = json.loads(json.dumps(run_compensation_benchmark(cfg)))
     assert [r["controller"] for r in results] == [r["controller"] for r in golden["results"]]
     for expected, actual in zip(golden["results"], results, strict=True):
         _assert_close(expected, actual, expected["controller"])
+
+
+if __name__ == "__main__":
+    cfg = golden_config()
+    GOLDEN.write_text(
+        json.dumps({"config": dataclasses.asdict(cfg), "results": run_compensation_benchmark(cfg)}, indent=1)
+    )
+    print(f"wrote {GOLDEN}")

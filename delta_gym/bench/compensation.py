@@ -11,7 +11,10 @@ Metrics (per controller; SI units, forces in N):
   space (the nominal device, friction on); ``apparent_mass_kg``: slope of a least-squares fit of the
   felt force against the handle's acceleration;
 - ``drift_mmps``: mean speed of the released handle over 1 s from rest (friction on);
-- ``wall_rms_n``: RMS of felt force minus F_des while in contact with the virtual wall;
+- ``wall_rms_n``: RMS of felt force minus F_des while in contact with the virtual wall (the floor of
+  DeltaHapticWall-v0); with ``extended``, ``wall_front/tilted/stiff_rms_n`` for other orientations and
+  stiffnesses (EXTRA_WALLS), ``free_flick/long_*`` for flicks and long reaches (EXTRA_FREE) and
+  ``letgo_drift_mmps``, the released handle's speed after the operator lets go mid-reach;
 - ``zwidth_b<B>_npm``: the stiffest wall (N/m) rendered without buzz to a tapping hand at wall damping
   B N s/m (``bench.zwidth``, Colgate and Brown's Z-width).
 
@@ -32,7 +35,7 @@ from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.operator.hand import ArmParams
-from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, WallTask
+from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, MixTask, WallTask
 from delta_gym.progress import ProgressHook, report
 
 BENCH_SEED_BASE = 1_000_000
@@ -52,12 +55,29 @@ class BenchConfig:
     episode_s: float = 4.0
     seed_base: int = BENCH_SEED_BASE
     zwidth: ZWidthConfig | None = field(default_factory=ZWidthConfig)  # None: skip the Z-width search
+    extended: bool = True  # flicks, long reaches, the other walls and let-go drift (issue 10's world)
 
     @classmethod
     def quick(cls) -> BenchConfig:
         return cls(
             episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=2, episode_s=1.0, zwidth=ZWidthConfig.quick()
         )
+
+
+#: Free-space classes beyond slow and fast: FreeSpaceTask keyword arguments and seed offset.
+EXTRA_FREE: dict[str, tuple[dict, int]] = {
+    "flick": ({"amplitude_m": (0.01, 0.04), "reach_time_s": (0.15, 0.3), "pause_s": (0.1, 0.4)}, 200),
+    "long": ({"amplitude_m": (0.08, 0.12), "reach_time_s": (0.5, 1.5)}, 300),
+}
+#: Walls beyond the floor of DeltaHapticWall-v0: WallTask keyword arguments and seed offset.
+EXTRA_WALLS: dict[str, tuple[dict, int]] = {
+    "front": ({"normal": (1.0, 0.0, 0.0), "stiffness_npm": 3000.0}, 600),  # the hand pushes towards the base
+    "tilted": ({"normal": (0.0, 0.7071, 0.7071)}, 700),
+    "stiff": ({"stiffness_npm": 4000.0, "damping_nspm": 5.0}, 800),
+}
+#: Let-go: the operator reaches freely and lets go 1-2 s in; drift is the mean speed 0.5-1.5 s later.
+LETGO_SEED_OFFSET = 900
+LETGO_SETTLE_S = 0.5
 
 
 def grid_points(cfg: BenchConfig) -> np.ndarray:
@@ -172,20 +192,50 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         drifts.append(1e3 * np.linalg.norm(r["handle_pos_m"][-1] - p) / max(r["time_s"][-1], 1e-9))
     env.close()
     out["drift_mmps"] = float(np.mean(drifts))
-    # Virtual wall.
-    env = DeltaHapticEnv(task=WallTask(), episode_s=cfg.episode_s, **common)
-    sq = steps = 0.0
-    for k in range(cfg.wall_episodes):
-        r = run_episode(env, controller, cfg.seed_base + 500 + k)
-        sq += r["contact_error_sq_sum"].sum()
-        steps += r["contact_steps"].sum()
-    env.close()
-    out["wall_rms_n"] = float(math.sqrt(sq / steps)) if steps else float("nan")
+    # Virtual walls: the floor of DeltaHapticWall-v0, then (extended) other orientations and stiffnesses.
+    walls = {"": ({}, 500)} | (EXTRA_WALLS if cfg.extended else {})
+    for name, (kwargs, offset) in walls.items():
+        env = DeltaHapticEnv(task=WallTask(**kwargs), episode_s=cfg.episode_s, **common)
+        sq = steps = 0.0
+        for k in range(cfg.wall_episodes):
+            r = run_episode(env, controller, cfg.seed_base + offset + k)
+            sq += r["contact_error_sq_sum"].sum()
+            steps += r["contact_steps"].sum()
+        env.close()
+        out[f"wall_{name + '_' if name else ''}rms_n"] = float(math.sqrt(sq / steps)) if steps else float("nan")
+    if cfg.extended:
+        for name, (kwargs, offset) in EXTRA_FREE.items():
+            env = DeltaHapticEnv(task=FreeSpaceTask(**kwargs), episode_s=cfg.episode_s, **common)
+            rolls = [run_episode(env, controller, cfg.seed_base + offset + k) for k in range(cfg.episodes)]
+            env.close()
+            for k, v in _free_metrics(rolls).items():
+                out[f"free_{name}_{k}"] = v
+        out["letgo_drift_mmps"] = _letgo_drift_mmps(controller, cfg, common)
     if cfg.zwidth is not None:
         for damping, stiffness in z_width(controller, cfg.zwidth, calibration).items():
             out[f"zwidth_b{damping:g}_npm"] = stiffness
     out["series"] = series
     return out
+
+
+def _letgo_drift_mmps(controller: Controller, cfg: BenchConfig, common: dict) -> float:
+    """Mean handle speed (mm/s) from LETGO_SETTLE_S to LETGO_SETTLE_S + 1 s after the operator lets go
+    mid-reach: a transparent device leaves a released handle where it comes to rest."""
+    task = MixTask(weights={"free": 1.0}, let_go_probability=1.0, let_go_s=(1.0, 2.0), arm_ranges=None)
+    episode_s = 2.0 + LETGO_SETTLE_S + 1.0
+    env = DeltaHapticEnv(task=task, episode_s=episode_s, **common)
+    speeds = []
+    for k in range(cfg.episodes):
+        r = run_episode(env, controller, cfg.seed_base + LETGO_SEED_OFFSET + k)
+        release = env.episode.release_s
+        t = r["time_s"]
+        window = (t >= release + LETGO_SETTLE_S) & (t <= release + LETGO_SETTLE_S + 1.0)
+        if r["failed"] is not None or not window.any():
+            speeds.append(math.inf)
+            continue
+        speeds.append(1e3 * float(np.linalg.norm(r["handle_vel_mps"][window], axis=1).mean()))
+    env.close()
+    return float(np.mean(speeds))
 
 
 def default_controllers(policy: str | Path | None = None) -> list[Controller]:

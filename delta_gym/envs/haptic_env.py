@@ -39,7 +39,7 @@ from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
 from delta_gym.operator.hand import DEFAULT_ARM, ArmParams, OperatorHand
-from delta_gym.operator.tasks import TASKS, Task
+from delta_gym.operator.tasks import TASKS, Episode, Task
 from delta_gym.operator.world import VirtualWall
 
 
@@ -146,6 +146,11 @@ class DeltaHapticEnv(gym.Env):
         self._hand_force = np.zeros(3)
         self._release_s = math.inf
         self._dynamics: dict[str, float] = {}
+
+    @property
+    def episode(self) -> Episode | None:
+        """What the task drew for the current episode (None before the first reset)."""
+        return self._episode
 
     @property
     def compensator(self):

@@ -27,10 +27,25 @@ BENCHMARK_COLUMNS = [
 ]
 
 
+#: Columns of the extended world (``BenchConfig.extended``), shown when the results carry them.
+EXTENDED_COLUMNS = [
+    ("free_flick_rms_n", "flick RMS N"),
+    ("free_long_rms_n", "long RMS N"),
+    ("wall_front_rms_n", "front wall N"),
+    ("wall_tilted_rms_n", "tilted wall N"),
+    ("wall_stiff_rms_n", "stiff wall N"),
+    ("letgo_drift_mmps", "let-go mm/s"),
+]
+
+
 def zwidth_columns(results: list[dict]) -> list[tuple[str, str]]:
     """The Z-width columns the results carry (one per wall damping), as (key, label)."""
     keys = [k for k in results[0] if k.startswith("zwidth_b")] if results else []
     return [(k, f"Z-width b={k[len('zwidth_b') : -len('_npm')]} N/m") for k in keys]
+
+
+def extended_columns(results: list[dict]) -> list[tuple[str, str]]:
+    return [(k, label) for k, label in EXTENDED_COLUMNS if results and k in results[0]]
 
 
 def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
@@ -39,11 +54,11 @@ def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
         title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
     )
     table.add_column("controller")
-    zcols = zwidth_columns(results)
-    for _, label in BENCHMARK_COLUMNS + zcols:
+    cols, zcols = BENCHMARK_COLUMNS + extended_columns(results), zwidth_columns(results)
+    for _, label in cols + zcols:
         table.add_column(label, justify="right")
     for r in results:
-        cells = [f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in BENCHMARK_COLUMNS]
+        cells = [f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in cols]
         table.add_row(r["controller"], *cells, *(f"{r[k]:,.0f}" for k, _ in zcols))
     return table
 
