@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from delta_gym.errors import DeltaInputError
-from delta_gym.model.kinematics import jacobian
+from delta_gym.model.kinematics import disk_tangents, jacobian
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
 #: Default stiction speed of the smoothed Coulomb term (rad/s).
@@ -108,3 +108,42 @@ def regressor(
     jac = jacobian(alpha, params)
     jt_a = np.einsum("...ki,...k->...i", jac, acc)
     return np.stack([jt_a, qdd, np.tanh(qd / stiction_speed_radps), qd], axis=-1)
+
+
+def mass_matrix(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, rotor_inertia_kgm2: float = 0.0) -> np.ndarray:
+    """The closed chain's joint-space inertia M(alpha) (kg m^2, (..., 3, 3)) in closed form.
+
+    Each half disk (a thin plate, m_d R^2 / 2 about its pivot) and its upper short link (m_s at B_i,
+    R from the pivot) turn with their joint; the platform and the lower short links translate with
+    the handle (m J^T J); each parallelogram's two bars move as one uniform rod from B_i to C_i, whose
+    kinetic energy is exactly m/6 (|v_B|^2 + v_B . v_C + |v_C|^2), with v_B = w_i alpha_dot_i and v_C
+    = J alpha_dot. ``rotor_inertia_kgm2`` (the motor's, reflected to the disk) adds to the diagonal.
+    Only the bars' spin about their own axes (slender rods) is left out."""
+    alpha = np.asarray(alpha, dtype=float)
+    p = params
+    jac = jacobian(alpha, p)
+    w = disk_tangents(alpha, p)  # (..., 3 limbs, 3 xyz)
+    m_rod = 2.0 * p.long_link_mass_kg
+    R2 = p.disk_radius_m**2
+    diag = p.disk_mass_kg * R2 / 2 + p.short_link_mass_kg * R2 + m_rod * R2 / 3 + rotor_inertia_kgm2
+    m_trans = p.platform_mass_kg + 3 * p.short_link_mass_kg + 3 * m_rod / 3
+    jtj = np.einsum("...ki,...kj->...ij", jac, jac)
+    wj = np.einsum("...ik,...kj->...ij", w, jac)  # row i: w_i^T J
+    return diag * np.eye(3) + m_trans * jtj + (m_rod / 6) * (wj + np.swapaxes(wj, -1, -2))
+
+
+def kinetic_energy_gradient(
+    alpha: ArrayLike,
+    alpha_dot: ArrayLike,
+    params: DeltaParams = DEFAULT_PARAMS,
+    rotor_inertia_kgm2: float = 0.0,
+    step_rad: float = 1e-6,
+) -> np.ndarray:
+    """dT/dalpha (N m, (3,)) at one pose, T = 1/2 alpha_dot^T M(alpha) alpha_dot: the velocity-product
+    term of the generalised momentum's rate, by central differences of ``mass_matrix``."""
+    alpha = np.asarray(alpha, dtype=float).reshape(3)
+    qd = np.asarray(alpha_dot, dtype=float).reshape(3)
+    poses = np.concatenate([alpha + step_rad * np.eye(3), alpha - step_rad * np.eye(3)])
+    m = mass_matrix(poses, params, rotor_inertia_kgm2)
+    t = 0.5 * np.einsum("i,nij,j->n", qd, m, qd)
+    return (t[:3] - t[3:]) / (2 * step_rad)

@@ -1,0 +1,85 @@
+"""The virtual force sensor: the closed-form M(alpha) and the observer of the hand's force."""
+
+import numpy as np
+import pytest
+
+from delta_gym.device.drive import DriveParams
+from delta_gym.device.observer import ForceObserver
+from delta_gym.device.servo import ServoLoop
+from delta_gym.device.sim import DeltaSim
+from delta_gym.model.dynamics import LumpedDynamics, kinetic_energy_gradient, mass_matrix
+from delta_gym.model.kinematics import jacobian
+
+POSE = np.array([0.2, -0.1, 0.3])
+
+
+def test_mass_matrix_is_symmetric_positive_and_gives_the_kinetic_energy():
+    m = mass_matrix(POSE, rotor_inertia_kgm2=1e-3)
+    assert np.allclose(m, m.T) and np.linalg.eigvalsh(m).min() > 0
+    assert mass_matrix(np.stack([POSE, POSE])).shape == (2, 3, 3)
+    # The platform alone moving at the handle's speed: at least m_platform v^2 / 2 of kinetic energy.
+    qd = np.array([0.5, -0.3, 0.2])
+    v = jacobian(POSE) @ qd
+    assert 0.5 * qd @ m @ qd > 0.5 * 0.65 * v @ v
+
+
+def test_kinetic_energy_gradient_matches_finite_differences_of_t():
+    qd = np.array([1.0, -2.0, 0.5])
+    grad = kinetic_energy_gradient(POSE, qd)
+    h = 1e-5
+    fd = [
+        (0.5 * qd @ mass_matrix(POSE + h * e) @ qd - 0.5 * qd @ mass_matrix(POSE - h * e) @ qd) / (2 * h)
+        for e in np.eye(3)
+    ]
+    assert np.allclose(grad, fd, rtol=1e-4, atol=1e-9)
+
+
+def test_observer_tracks_a_known_hand_force_on_the_friction_free_device():
+    """A 2 Hz force of up to 2.3 N on a device held by a PD: the observer follows it to about 0.1 N."""
+    drive = DriveParams().ideal()
+    sim = DeltaSim(drive=drive)
+    try:
+        sim.reset(POSE)
+        from delta_gym.model.statics import make_compensator
+
+        exact = make_compensator("exact")
+        servo = ServoLoop(sim, exact)
+        state = servo.reset()
+        obs = ForceObserver(
+            sim.params,
+            exact,
+            LumpedDynamics(0.0, 0.0, 0.0, 0.0),
+            drive.reflected_inertia_kgm2,
+            drive.joint_torque_limit_nm,
+            drive.joint_resolution_rad,
+            sim.dt_s,
+        )
+        obs.reset(state.alpha_rad)
+        peak = np.array([0.5, -1.0, -2.0])
+        errors = []
+        for k in range(1000):
+            force = peak * (0.5 + 0.5 * np.sin(2 * np.pi * 2.0 * k * sim.dt_s))
+            servo.set_residual(5.0 * (POSE - state.alpha_rad) - 0.1 * state.alpha_dot_radps)
+            applied = state.command_torque_nm.copy()
+            sim.apply_handle_force(force)
+            servo.tick()
+            estimate = obs.update(state.alpha_rad, applied)
+            if k > 200:
+                errors.append(estimate - force)
+        rms = np.sqrt(np.mean(np.square(errors), axis=0))
+        assert rms.max() < 0.15, rms
+        assert np.abs(np.mean(errors, axis=0)).max() < 0.03
+    finally:
+        sim.close()
+
+
+@pytest.mark.parametrize("every", [1, 10])
+def test_observer_output_is_zero_at_rest_without_a_force(every):
+    from delta_gym.model.statics import make_compensator
+
+    exact = make_compensator("exact")
+    obs = ForceObserver(exact.params, exact, LumpedDynamics(0, 0, 0, 0), 0.0, 1.8, 2.6e-4, 1e-3, model_every=every)
+    obs.reset(POSE)
+    for _ in range(50):
+        out = obs.update(POSE, exact.torque(POSE))
+    assert np.abs(out).max() < 1e-9
