@@ -24,6 +24,11 @@ _SIN_PHI = _ROT[:, 2, 1]
 _COS_PHI_F = [float(c) for c in _COS_PHI]
 _SIN_PHI_F = [float(s) for s in _SIN_PHI]
 
+#: |det| of the FK's linear (y, z) solve, relative to (a - b + R)^2, below which the FK switches to
+#: the circumcentre construction (``_fk_circumcentre``). Inside the joint limits of the paper's
+#: device the relative determinant stays above 0.38, so valid poses keep the fast formula exactly.
+FK_FALLBACK_DET = 0.05
+
 #: Condition number of J above which a pose counts as near-singular.
 SINGULAR_CONDITION = 1e3
 
@@ -121,7 +126,45 @@ def fk_components(ca, sa, params: DeltaParams, xp=np):
     disc = qb * qb - 4.0 * qa * qc
     root = xp.sqrt(xp.maximum(disc, 0.0)) if xp is np else xp.sqrt(max(disc, 0.0))
     x = (-qb + root) / (2.0 * qa)
-    return (x, ey0 + ey1 * x, ez0 + ez1 * x), disc, det2
+    pos = (x, ey0 + ey1 * x, ez0 + ez1 * x)
+    # Near the surface where the three elbows are collinear in the y-z plane (outside the joint
+    # limits only) the affine solve loses precision: there, and only there, intersect the spheres
+    # through the circumcentre of the elbows instead.
+    thr = FK_FALLBACK_DET * (ab + R) ** 2
+    if xp is np:
+        weak = np.abs(det2) < thr
+        if np.any(weak):
+            fb_pos, fb_disc, fb_det = _fk_circumcentre(bx, by, bz, l2, ab + R)
+            pos = tuple(np.where(weak, f, o) for f, o in zip(fb_pos, pos, strict=True))
+            disc, det2 = np.where(weak, fb_disc, disc), np.where(weak, fb_det, det2)
+    elif abs(det2) < thr:
+        fb_pos, fb_disc, fb_det = _fk_circumcentre(
+            [np.float64(v) for v in bx], [np.float64(v) for v in by], [np.float64(v) for v in bz], l2, ab + R
+        )
+        pos, disc, det2 = tuple(float(v) for v in fb_pos), float(fb_disc), float(fb_det)
+    return pos, disc, det2
+
+
+def _fk_circumcentre(bx, by, bz, l2: float, scale: float):
+    """FK as the intersection of three equal spheres about B'_i: the handle lies on the normal of the
+    elbows' plane through their circumcentre O, at sqrt(l^2 - |O - B'_1|^2) from it, on the side of
+    larger x. Well conditioned unless the elbows are collinear in 3-D (then returned as degenerate).
+    Same return convention as ``fk_components``: (pos, disc, det2), disc < 0 where unreachable,
+    det2 = 0 where degenerate (1 elsewhere)."""
+    c = [np.stack(np.broadcast_arrays(bx[i], by[i], bz[i]), axis=-1) for i in range(3)]
+    a, b = c[1] - c[0], c[2] - c[0]
+    n = np.cross(a, b)
+    nn = np.einsum("...k,...k->...", n, n)
+    ok = nn > (1e-9 * scale**2) ** 2
+    nn_safe = np.where(ok, nn, 1.0)
+    aa = np.einsum("...k,...k->...", a, a)
+    bb = np.einsum("...k,...k->...", b, b)
+    rel = np.cross(aa[..., None] * b - bb[..., None] * a, n) / (2.0 * nn_safe[..., None])
+    h2 = l2 - np.einsum("...k,...k->...", rel, rel)
+    unit = n / np.sqrt(nn_safe)[..., None]
+    unit = np.where((unit[..., 0] < 0)[..., None], -unit, unit)  # the root with the larger x
+    pos = c[0] + rel + np.sqrt(np.maximum(h2, 0.0))[..., None] * unit
+    return (pos[..., 0], pos[..., 1], pos[..., 2]), np.where(ok, h2, -1.0), np.where(ok, 1.0, 0.0)
 
 
 def forward_kinematics_masked(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> tuple[np.ndarray, np.ndarray]:

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_nonnegative, check_number, check_positive
+
+#: Largest cond(J) accepted at the home pose alpha = 0 (the paper's device: 1.19). The envs end an
+#: episode at cond(J) = 10 (``delta_gym.envs.reward.MAX_CONDITION``).
+MAX_HOME_CONDITION = 10.0
 
 #: Limb frame rotations about X (paper eq. 1), rad.
 LIMB_ANGLES_RAD = np.deg2rad([0.0, 120.0, 240.0])
@@ -53,9 +57,7 @@ class DeltaParams:
 
     def __post_init__(self) -> None:
         for name in ("disk_radius_m", "base_radius_m", "bar_length_m", "parallelogram_width_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise DeltaInputError(f"DeltaParams.{name} must be a positive finite length, got {value}")
+            check_positive(getattr(self, name), f"DeltaParams.{name}")
         for name in (
             "platform_radius_m",
             "disk_mass_kg",
@@ -64,21 +66,53 @@ class DeltaParams:
             "platform_mass_kg",
             "gravity_mps2",
         ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise DeltaInputError(f"DeltaParams.{name} must be finite and >= 0, got {value}")
-        r = 4.0 * self.disk_radius_m / (3.0 * math.pi) if self.disk_centroid_m is None else self.disk_centroid_m
-        if not (math.isfinite(r) and 0 <= r <= self.disk_radius_m):
-            raise DeltaInputError(f"DeltaParams.disk_centroid_m must lie in [0, R], got {r}")
+            check_nonnegative(getattr(self, name), f"DeltaParams.{name}")
+        if self.disk_centroid_m is None:
+            r = 4.0 * self.disk_radius_m / (3.0 * math.pi)
+        else:
+            r = check_number(self.disk_centroid_m, "DeltaParams.disk_centroid_m", 0.0, self.disk_radius_m)
         object.__setattr__(self, "_r", float(r))
-        reach = self.base_radius_m - self.platform_radius_m + self.disk_radius_m
-        if self.bar_length_m <= abs(reach):
+        lo = check_number(self.alpha_min_rad, "DeltaParams.alpha_min_rad", -math.pi, 0.0, low_open=True, high_open=True)
+        hi = check_number(self.alpha_max_rad, "DeltaParams.alpha_max_rad", 0.0, math.pi, low_open=True, high_open=True)
+        if hi - lo > math.pi:
+            raise DeltaInputError(
+                f"DeltaParams joint travel alpha_max_rad - alpha_min_rad = {hi - lo:.4f} rad exceeds pi: the "
+                "half disk's cable arc spans 180 deg"
+            )
+        rho = self.base_radius_m - self.platform_radius_m + self.disk_radius_m
+        if not rho > 0:
+            raise DeltaInputError(
+                f"DeltaParams: a - b + R = base_radius_m - platform_radius_m + disk_radius_m must be > 0 (the "
+                f"elbows B'_i of the home pose would meet on the X axis or cross it), got {rho:.4f} m"
+            )
+        if self.bar_length_m <= rho:
             raise DeltaInputError(
                 f"the parallelogram cannot reach: bar_length_m = {self.bar_length_m} must exceed "
-                f"|a - b + R| = {abs(reach):.4f} m for the handle to exist at the home pose alpha = 0"
+                f"a - b + R = {rho:.4f} m for the handle to exist at the home pose alpha = 0"
             )
-        if not (self.alpha_min_rad < 0.0 < self.alpha_max_rad):
-            raise DeltaInputError("joint limits must satisfy alpha_min_rad < 0 < alpha_max_rad")
+        cond = self.home_condition
+        if not cond <= MAX_HOME_CONDITION:
+            raise DeltaInputError(
+                f"DeltaParams: the home pose alpha = 0 is nearly singular (cond(J) = {cond:.1f}, allowed <= "
+                f"{MAX_HOME_CONDITION:g}; handle at x = {1e3 * self.home_x_m:.1f} mm): bar_length_m = "
+                f"{self.bar_length_m} against a - b + R = {rho:.4f} m; the usable range is "
+                f"{rho * math.sqrt(1 + 1 / (2 * MAX_HOME_CONDITION**2)):.4f} < l < "
+                f"{rho * math.sqrt(1 + MAX_HOME_CONDITION**2 / 2):.4f} m"
+            )
+
+    @property
+    def home_x_m(self) -> float:
+        """x of the handle at the home pose alpha = 0, sqrt(l^2 - (a - b + R)^2) (m)."""
+        rho = self.base_radius_m - self.platform_radius_m + self.disk_radius_m
+        return math.sqrt(self.bar_length_m**2 - rho**2)
+
+    @property
+    def home_condition(self) -> float:
+        """cond(J) at the home pose, in closed form: V's singular values there are sqrt(3) x and
+        sqrt(3/2) (a - b + R) (twice), and diag(v_i . w_i) = R x is a multiple of the identity."""
+        rho = self.base_radius_m - self.platform_radius_m + self.disk_radius_m
+        ratio = math.sqrt(2.0) * self.home_x_m / rho
+        return max(ratio, 1.0 / ratio) if ratio > 0 else math.inf
 
     @property
     def r_m(self) -> float:
@@ -96,7 +130,10 @@ class DeltaParams:
         return 3.0 * (self.disk_mass_kg + self.parallelogram_mass_kg) + self.platform_mass_kg
 
     def replace(self, **changes: float) -> DeltaParams:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again); unknown names raise DeltaInputError."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self) if f.init})
+        if unknown:
+            raise DeltaInputError(f"DeltaParams has no field {', '.join(unknown)}")
         return replace(self, **changes)
 
 

@@ -20,7 +20,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from delta_gym.errors import DeltaInputError, SingularPoseError, UnreachablePoseError, as_vec3, bad_entries
+from delta_gym.errors import (
+    DeltaInputError,
+    SingularPoseError,
+    UnreachablePoseError,
+    as_float_array,
+    as_vec3,
+    bad_entries,
+    check_nonnegative,
+)
 from delta_gym.model.kinematics import (
     _COS_PHI,
     _COS_PHI_F,
@@ -45,6 +53,10 @@ class LumpedMasses:
     upper_mass_kg: float
     lower_mass_kg: float
 
+    def __post_init__(self) -> None:
+        for name in ("disk_moment_kgm", "upper_mass_kg", "lower_mass_kg"):
+            check_nonnegative(getattr(self, name), f"LumpedMasses.{name}")
+
     @classmethod
     def from_params(cls, params: DeltaParams = DEFAULT_PARAMS) -> LumpedMasses:
         """The paper's lumping (Codourey's 2/3-1/3 split) of a device's masses."""
@@ -64,10 +76,24 @@ class LumpedMasses:
         return np.array([self.disk_moment_kgm, self.upper_mass_kg, self.lower_mass_kg])
 
 
+def _shape(x: object) -> tuple[int, ...] | None:
+    """np.shape, or None for None and for ragged input (which the array checks then report)."""
+    if x is None:
+        return None
+    try:
+        return np.shape(x)
+    except ValueError:
+        return ()
+
+
 class GravityCompensator:
     """The paper's analytic compensator, eq. (19), for any lumped masses (default: the paper's)."""
 
     def __init__(self, params: DeltaParams = DEFAULT_PARAMS, masses: LumpedMasses | None = None) -> None:
+        if not isinstance(params, DeltaParams):
+            raise DeltaInputError(f"params must be a DeltaParams, got {type(params).__name__}")
+        if masses is not None and not isinstance(masses, LumpedMasses):
+            raise DeltaInputError(f"masses must be a LumpedMasses or None, got {type(masses).__name__}")
         self.params = params
         self.masses = masses if masses is not None else LumpedMasses.from_params(params)
         self._g = params.gravity_mps2
@@ -135,10 +161,22 @@ class GravityCompensator:
             raise DeltaInputError(f"alpha has NaN or infinite values: {alpha}")
         f = [0.0, 0.0, self._g * self.masses.lower_mass_kg]
         if force is not None:
-            fa = [float(v) for v in np.asarray(force, dtype=float).reshape(-1)]
+            fa = [float(v) for v in as_float_array(force, "force").reshape(-1)]
             if len(fa) != 3 or not all(math.isfinite(v) for v in fa):
                 raise DeltaInputError(f"force must be 3 finite values, got {force}")
             f = [f[0] + fa[0], f[1] + fa[1], f[2] + fa[2]]
+        return self._torque_floats(a, f)
+
+    def torque_fast(self, alpha: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """``torque(alpha, force)`` for one pose without input checks, for the 1 kHz servo loop:
+        ``alpha`` and ``force`` are finite float arrays of shape (3,) (the caller guarantees it)."""
+        g_force = self._g * self.masses.lower_mass_kg
+        return self._torque_floats(
+            [float(alpha[0]), float(alpha[1]), float(alpha[2])],
+            [0.0 + float(force[0]), 0.0 + float(force[1]), g_force + float(force[2])],
+        )
+
+    def _torque_floats(self, a: list[float], f: list[float]) -> np.ndarray:
         ca = [math.cos(v) for v in a]
         sa = [math.sin(v) for v in a]
         out, disc, det2, det = self._jt_components(ca, sa, f, math)
@@ -151,18 +189,21 @@ class GravityCompensator:
     def torque(self, alpha: ArrayLike, force: ArrayLike | None = None) -> np.ndarray:
         """Motor torques T (N m, shape (..., 3)) of eq. (19): hold the device against gravity and
         make the handle push on the hand with ``force`` (N, base frame, default zero)."""
-        if (
-            isinstance(alpha, np.ndarray | list | tuple)
-            and np.shape(alpha) == (3,)
-            and (force is None or np.shape(force) == (3,))
-        ):
-            return self._torque_single(np.asarray(alpha, dtype=float), force)
+        if isinstance(alpha, np.ndarray | list | tuple) and _shape(alpha) == (3,) and _shape(force) in ((3,), None):
+            return self._torque_single(as_float_array(alpha, "alpha"), force)
         alpha = as_vec3(alpha, "alpha")
         m = self.masses
         g = self._g
         f_total = np.array([0.0, 0.0, g * m.lower_mass_kg])
         if force is not None:
             f_total = f_total + as_vec3(force, "force")
+            try:
+                lead = np.broadcast_shapes(alpha.shape[:-1], f_total.shape[:-1])
+            except ValueError:
+                raise DeltaInputError(
+                    f"force's leading shape {f_total.shape[:-1]} does not broadcast with alpha's {alpha.shape[:-1]}"
+                ) from None
+            alpha = np.broadcast_to(alpha, lead + (3,))
         ca, sa = np.cos(alpha), np.sin(alpha)
         t_disk_bars = g * _COS_PHI * (m.disk_moment_kgm * ca - m.upper_mass_kg * self._R * sa)
         return t_disk_bars + self._jt(alpha, f_total)
@@ -200,15 +241,38 @@ def write_calibration_file(path: str | Path, masses: LumpedMasses, **extra: obje
 
 
 def load_calibration(path: str | Path | None = None) -> LumpedMasses:
-    """Lumped masses of a calibration file (default: the shipped ``delta_gym/data/calibration.json``)."""
+    """Lumped masses of a calibration file (default: the shipped ``delta_gym/data/calibration.json``).
+
+    A missing or unreadable file, bad JSON, a missing key or a value that is not a finite number
+    >= 0 raise DeltaInputError naming the file."""
     if path is None:
         from importlib import resources
 
+        where = "the shipped calibration.json"
         text = (resources.files("delta_gym") / "data" / "calibration.json").read_text()
     else:
-        text = Path(path).read_text()
-    data = json.loads(text)["masses"]
-    return LumpedMasses(data["disk_moment_kgm"], data["upper_mass_kg"], data["lower_mass_kg"])
+        where = f"calibration file {str(path)!r}"
+        if isinstance(path, str | Path) and Path(path).is_dir():
+            raise DeltaInputError(f"{where} is a directory, not a calibration JSON file")
+        try:
+            text = Path(path).read_text()
+        except (OSError, TypeError, ValueError) as exc:
+            raise DeltaInputError(f"{where} cannot be read: {exc}") from None
+    try:
+        data = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DeltaInputError(f"{where} is not valid JSON: {exc}") from None
+    masses = data.get("masses") if isinstance(data, dict) else None
+    if not isinstance(masses, dict):
+        raise DeltaInputError(f'{where} has no "masses" object (write one with `delta-gym calibrate`)')
+    keys = ("disk_moment_kgm", "upper_mass_kg", "lower_mass_kg")
+    missing = [k for k in keys if k not in masses]
+    if missing:
+        raise DeltaInputError(f'{where}: "masses" lacks {", ".join(missing)} (needs {", ".join(keys)})')
+    try:
+        return LumpedMasses(*(masses[k] for k in keys))
+    except DeltaInputError as exc:
+        raise DeltaInputError(f"{where}: {exc}") from None
 
 
 def make_compensator(
@@ -221,6 +285,8 @@ def make_compensator(
     mass split, an oracle no real device has."""
     if isinstance(name, GravityCompensator):
         return name
+    if not isinstance(name, str):
+        raise DeltaInputError(f"compensator must be one of {COMPENSATORS} or a GravityCompensator, got {name!r}")
     if name == "none":
         return GravityCompensator(params, LumpedMasses(0.0, 0.0, 0.0))
     if name == "analytic":
