@@ -13,11 +13,11 @@ within the 10-20 of delta-class haptic devices.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_int, check_nonnegative, check_positive
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,7 @@ class DriveParams:
 
     def __post_init__(self) -> None:
         for name in ("disk_radius_m", "pulley_radius_m", "motor_torque_limit_nm"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise DeltaInputError(f"DriveParams.{name} must be positive, got {getattr(self, name)}")
+            check_positive(getattr(self, name), f"DriveParams.{name}")
         for name in (
             "rotor_inertia_kgm2",
             "motor_coulomb_nm",
@@ -55,13 +54,12 @@ class DriveParams:
             "bearing_viscous_nms",
             "cable_damping_nms",
         ):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise DeltaInputError(f"DriveParams.{name} must be >= 0, got {getattr(self, name)}")
-        k = self.cable_stiffness_nm_per_rad
-        if k is not None and not (math.isfinite(k) and k > 0):
-            raise DeltaInputError(f"DriveParams.cable_stiffness_nm_per_rad must be positive or None, got {k}")
-        if self.encoder_counts_per_rev < 1:
-            raise DeltaInputError("DriveParams.encoder_counts_per_rev must be >= 1")
+            check_nonnegative(getattr(self, name), f"DriveParams.{name}")
+        if self.cable_stiffness_nm_per_rad is not None:
+            check_positive(self.cable_stiffness_nm_per_rad, "DriveParams.cable_stiffness_nm_per_rad (or None)")
+        check_int(self.encoder_counts_per_rev, "DriveParams.encoder_counts_per_rev", 1)
+        if not isinstance(self.friction, bool | np.bool_):
+            raise DeltaInputError(f"DriveParams.friction must be True or False, got {self.friction!r}")
 
     @property
     def ratio(self) -> float:
@@ -98,6 +96,10 @@ class DriveParams:
         return replace(self, friction=False, cable_stiffness_nm_per_rad=None)
 
     def replace(self, **changes) -> DriveParams:
+        """A copy with some fields changed (validated again); unknown names raise DeltaInputError."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise DeltaInputError(f"DriveParams has no field {', '.join(unknown)}")
         return replace(self, **changes)
 
 

@@ -27,6 +27,7 @@ from typing import Protocol
 import numpy as np
 
 from delta_gym.device.sim import DeltaSim
+from delta_gym.errors import DeltaInputError, check_number
 from delta_gym.model.kinematics import fk_components
 from delta_gym.model.params import DeltaParams
 from delta_gym.model.statics import GravityCompensator
@@ -116,6 +117,17 @@ class ServoLoop:
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
         residual_law: ResidualLaw | None = None,
     ) -> None:
+        if not isinstance(sim, DeltaSim):
+            raise DeltaInputError(f"sim must be a DeltaSim, got {type(sim).__name__}")
+        if not isinstance(compensator, GravityCompensator):
+            raise DeltaInputError(f"compensator must be a GravityCompensator, got {type(compensator).__name__}")
+        nyquist = 0.5 / sim.dt_s
+        for name, value in (("velocity_cutoff_hz", velocity_cutoff_hz), ("accel_cutoff_hz", accel_cutoff_hz)):
+            check_number(value, name, 0.0, nyquist, low_open=True)
+        if residual_law is not None and not (
+            callable(getattr(residual_law, "torque", None)) and callable(getattr(residual_law, "reset", None))
+        ):
+            raise DeltaInputError(f"residual_law needs reset() and torque(state), got {type(residual_law).__name__}")
         self.sim = sim
         self.compensator = compensator
         self.residual_law = residual_law
@@ -174,7 +186,7 @@ class ServoLoop:
         s.handle_vel_mps = self.pos_filter.update(pos)
         field = self.force_field
         s.f_des_n = field.force(pos, s.handle_vel_mps) if field is not None else np.zeros(3)
-        s.compensator_torque_nm = self.compensator.torque(a, s.f_des_n)
+        s.compensator_torque_nm = self.compensator.torque_fast(a, s.f_des_n)
         if self.residual_law is not None:
             s.law_torque_nm = np.asarray(self.residual_law.torque(s), dtype=float)
         s.command_torque_nm = self._command()

@@ -8,8 +8,13 @@ drive model (saturation, friction, optional cable compliance). It knows nothing 
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -17,10 +22,27 @@ from numpy.typing import ArrayLike
 
 from delta_gym.device.description import joint_positions, packaged_description, write_description
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
-from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
+from delta_gym.errors import (
+    ClosedError,
+    DeltaInputError,
+    SimulationError,
+    as_float_array,
+    as_vec3,
+    check_int,
+    check_number,
+    check_positive,
+)
 from delta_gym.model.kinematics import fk_components, forward_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
+
+
+def _one_vec3(x: ArrayLike, name: str) -> np.ndarray:
+    """One finite 3-vector (any shape with 3 entries, e.g. (3,) or (1, 3)) as shape (3,)."""
+    arr = as_vec3(x, name)
+    if arr.size != 3:
+        raise DeltaInputError(f"{name} must hold one 3-vector, got shape {arr.shape}")
+    return arr.reshape(3)
 
 
 @dataclass(frozen=True)
@@ -36,6 +58,13 @@ class SolverSettings:
     erp: float = 0.8
     closure_max_force_n: float = 1e5
     gear_erp: float = 0.8
+
+    def __post_init__(self) -> None:
+        check_int(self.iterations, "SolverSettings.iterations", 1, 10_000)
+        check_int(self.inner_iterations, "SolverSettings.inner_iterations", 1, 1_000)
+        check_number(self.erp, "SolverSettings.erp", 0.0, 1.0, low_open=True)
+        check_positive(self.closure_max_force_n, "SolverSettings.closure_max_force_n")
+        check_number(self.gear_erp, "SolverSettings.gear_erp", 0.0, 1.0, low_open=True)
 
 
 @dataclass
@@ -74,17 +103,47 @@ class DeltaSim:
         closure_tol_m: float = 1e-3,
         urdf_dir: str | None = None,
     ) -> None:
-        if not (math.isfinite(physics_hz) and physics_hz > 0):
-            raise DeltaInputError(f"physics_hz must be positive, got {physics_hz}")
+        self.client_id: int | None = None  # set first: close() and __del__ rely on it
+        self._closed = False
+        if not isinstance(params, DeltaParams):
+            raise DeltaInputError(f"params must be a DeltaParams, got {type(params).__name__}")
+        if drive is not None and not isinstance(drive, DriveParams):
+            raise DeltaInputError(f"drive must be a DriveParams or None, got {type(drive).__name__}")
+        if solver is not None and not isinstance(solver, SolverSettings):
+            raise DeltaInputError(f"solver must be a SolverSettings or None, got {type(solver).__name__}")
+        physics_hz = check_positive(physics_hz, "physics_hz")
         self.params = params
         self.drive = drive if drive is not None else DriveParams()
         self.solver = solver if solver is not None else SolverSettings()
         self.dt_s = 1.0 / physics_hz
-        self.closure_tol_m = closure_tol_m
+        self.closure_tol_m = check_positive(closure_tol_m, "closure_tol_m")
+        self._urdf_dir = urdf_dir
+        self._mass_scales = {"disk": 1.0, "bars": 1.0, "platform": 1.0}
+        self._saved_states: set[int] = set()
+        self._needs_rebuild = False
+        #: Incremented each time ``reset`` rebuilds the world after a blow-up: bodies added to the
+        #: client by others (rendering visuals) are gone then.
+        self.generation = 0
         self.client_id = pb.connect(pb.GUI if gui else pb.DIRECT)
+        try:
+            self._build()
+            self.encoders = Encoders(self.drive)
+            self.rotor = CableRotor(self.drive) if self.drive.cable_stiffness_nm_per_rad is not None else None
+            self._ext_force = np.zeros(3)
+            self._time_s = 0.0
+            self._last_torque = np.zeros(3)
+            self._saturated = np.zeros(3, dtype=bool)
+            self.reset(np.zeros(3))
+        except BaseException:
+            self.close()  # a failed construction leaves no physics client behind
+            raise
+
+    # -- construction -------------------------------------------------------------------------
+    def _build(self) -> None:
+        """Load the world into the client: engine settings, the URDF, masses, friction, loop closures."""
         cid = self.client_id
         pb.resetSimulation(physicsClientId=cid)
-        pb.setGravity(0, 0, -params.gravity_mps2, physicsClientId=cid)
+        pb.setGravity(0, 0, -self.params.gravity_mps2, physicsClientId=cid)
         pb.setTimeStep(self.dt_s, physicsClientId=cid)
         pb.setPhysicsEngineParameter(
             numSolverIterations=self.solver.iterations,
@@ -94,35 +153,36 @@ class DeltaSim:
             deterministicOverlappingPairs=1,
             physicsClientId=cid,
         )
-        urdf_path, closures = self._description(urdf_dir)
-        self.body_id = pb.loadURDF(
-            str(urdf_path),
-            basePosition=[0, 0, 0],
-            useFixedBase=True,
-            flags=pb.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=cid,
-        )
+        with self._description() as (urdf_path, closures):
+            self.body_id = pb.loadURDF(
+                str(urdf_path),
+                basePosition=[0, 0, 0],
+                useFixedBase=True,
+                flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                physicsClientId=cid,
+            )
         self._index_links()
-        self.encoders = Encoders(self.drive)
-        self.rotor = CableRotor(self.drive) if self.drive.cable_stiffness_nm_per_rad is not None else None
         self._setup_dynamics()
         self._close_loops(closures)
-        self._ext_force = np.zeros(3)
-        self._time_s = 0.0
-        self._last_torque = np.zeros(3)
-        self._saturated = np.zeros(3, dtype=bool)
-        self.reset(np.zeros(3))
 
-    # -- construction -------------------------------------------------------------------------
-    def _description(self, urdf_dir: str | None):
-        if urdf_dir is None and self.params == DEFAULT_PARAMS:
-            return packaged_description()
-        import json
-        import tempfile
+    @contextlib.contextmanager
+    def _description(self) -> Iterator[tuple[Path, list[dict]]]:
+        """The URDF and closures to load: the shipped files for the default geometry, else files
+        generated into ``urdf_dir`` (kept) or into a temporary folder removed right after loading."""
+        if self._urdf_dir is None and self.params == DEFAULT_PARAMS:
+            yield packaged_description()
+            return
+        with contextlib.ExitStack() as stack:
+            out = self._urdf_dir or stack.enter_context(tempfile.TemporaryDirectory(prefix="delta_gym_urdf_"))
+            urdf, clos = write_description(out, self.params)
+            yield urdf, json.loads(clos.read_text())["closures"]
 
-        out = urdf_dir or tempfile.mkdtemp(prefix="delta_gym_urdf_")
-        urdf, clos = write_description(out, self.params)
-        return urdf, json.loads(clos.read_text())["closures"]
+    def _rebuild(self) -> None:
+        """Reload the whole world after a blow-up (NaN or torn loops survive a joint reset)."""
+        self._build()
+        self._saved_states.clear()
+        self._needs_rebuild = False
+        self.generation += 1
 
     def _index_links(self) -> None:
         cid = self.client_id
@@ -151,7 +211,6 @@ class DeltaSim:
             j: pb.getDynamicsInfo(body, j, physicsClientId=cid)[:3:2]
             for j in range(pb.getNumJoints(body, physicsClientId=cid))
         }  # link index -> (mass, local inertia diagonal) as loaded from the URDF
-        self._mass_scales = {"disk": 1.0, "bars": 1.0, "platform": 1.0}
         self._apply_dynamics()
 
     def _link_group(self, name: str) -> str | None:
@@ -204,10 +263,16 @@ class DeltaSim:
     ) -> None:
         """Change the drive and scale the link masses and inertias (per group) without reloading the
         URDF: what domain randomisation draws per episode. ``gravity_torque_truth`` follows."""
-        for value in (disk_mass_scale, bar_mass_scale, platform_mass_scale):
-            if not (math.isfinite(value) and value > 0):
-                raise DeltaInputError(f"mass scales must be positive, got {value}")
+        self._require_open()
+        for name, value in (
+            ("disk_mass_scale", disk_mass_scale),
+            ("bar_mass_scale", bar_mass_scale),
+            ("platform_mass_scale", platform_mass_scale),
+        ):
+            check_positive(value, name)
         if drive is not None:
+            if not isinstance(drive, DriveParams):
+                raise DeltaInputError(f"drive must be a DriveParams or None, got {type(drive).__name__}")
             if (drive.cable_stiffness_nm_per_rad is None) != (self.drive.cable_stiffness_nm_per_rad is None):
                 raise DeltaInputError("set_dynamics cannot switch cable compliance on or off; make a new DeltaSim")
             self.drive = drive
@@ -248,13 +313,29 @@ class DeltaSim:
     def reset(self, alpha: ArrayLike, alpha_dot: ArrayLike | None = None) -> SimState:
         """Place the whole mechanism exactly at disk angles ``alpha`` (rad), every passive joint
         consistent with the closed chain, at rest (or with disk speeds ``alpha_dot``, rad/s, the
-        passive joints then moving consistently)."""
-        alpha = as_vec3(alpha, "alpha").reshape(3)
+        passive joints then moving consistently).
+
+        After a blow-up (a SimulationError from ``step``) this rebuilds the world first, so the
+        next episode starts clean; bodies others added to the client are then gone (see
+        ``generation``)."""
+        self._require_open()
+        alpha = _one_vec3(alpha, "alpha")
         forward_kinematics(alpha, self.params)  # raises on unreachable
+        if alpha_dot is not None:
+            alpha_dot = _one_vec3(alpha_dot, "alpha_dot")
+        if self._needs_rebuild:
+            self._rebuild()
+        self._place(alpha, alpha_dot)
+        if not (np.isfinite(self._pos).all() and np.isfinite(self._vel).all() and np.isfinite(self._alpha).all()):
+            self._rebuild()  # the world was corrupted some other way (a restored state, a user's body)
+            self._place(alpha, alpha_dot)
+        return self.state
+
+    def _place(self, alpha: np.ndarray, alpha_dot: np.ndarray | None) -> None:
+        """Set every joint of the closed chain for disk angles ``alpha`` (and speeds), at t = 0."""
         q = joint_positions(alpha, self.params)
         qd = {name: 0.0 for name in q}
         if alpha_dot is not None:
-            alpha_dot = as_vec3(alpha_dot, "alpha_dot").reshape(3)
             h = 1e-7
             qp, qm = (
                 joint_positions(alpha + h * alpha_dot, self.params),
@@ -271,7 +352,6 @@ class DeltaSim:
         self._last_torque = np.zeros(3)
         self._saturated = np.zeros(3, dtype=bool)
         self._read()
-        return self.state
 
     def _read(self) -> None:
         cid = self.client_id
@@ -330,12 +410,18 @@ class DeltaSim:
     # -- stepping -----------------------------------------------------------------------------
     def apply_handle_force(self, force_n: ArrayLike) -> None:
         """An external force (N, base frame) on the handle point P during the next step only."""
-        f = as_vec3(force_n, "force_n").reshape(3)
-        self._ext_force = f
+        self._require_open()
+        self._ext_force = _one_vec3(force_n, "force_n")
+
+    def apply_handle_force_fast(self, force_n: np.ndarray) -> None:
+        """``apply_handle_force`` without checks, for inner loops: a finite float array (3,) that
+        the caller does not change before the step."""
+        self._ext_force = force_n
 
     def step(self, joint_torque_nm: ArrayLike) -> SimState:
         """One physics step with commanded disk torques (N m, at the disks)."""
-        tau = np.asarray(joint_torque_nm, dtype=float).reshape(-1)
+        self._require_open()
+        tau = as_float_array(joint_torque_nm, "joint_torque_nm").reshape(-1)
         if tau.shape != (3,) or not np.isfinite(tau).all():
             raise DeltaInputError(f"joint_torque_nm must be 3 finite values, got {joint_torque_nm!r}")
         self.step_fast(tau)
@@ -356,16 +442,20 @@ class DeltaSim:
             if self.drive.friction:
                 applied = applied - self.drive.bearing_viscous_nms * self._alpha_dot
             self.rotor.step(delivered, self._alpha, self._alpha_dot, self.dt_s)
-        pb.setJointMotorControlArray(
-            body, self.disk_joints, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid
-        )
-        f = self._ext_force
-        if f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0:
-            pb.applyExternalForce(
-                body, self.platform_link, f.tolist(), self._pos.tolist(), pb.WORLD_FRAME, physicsClientId=cid
+        try:  # free in CPython 3.11+; turns use after close() into a clear error
+            pb.setJointMotorControlArray(
+                body, self.disk_joints, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid
             )
-            self._ext_force = np.zeros(3)
-        pb.stepSimulation(physicsClientId=cid)
+            f = self._ext_force
+            if f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0:
+                pb.applyExternalForce(
+                    body, self.platform_link, f.tolist(), self._pos.tolist(), pb.WORLD_FRAME, physicsClientId=cid
+                )
+                self._ext_force = np.zeros(3)
+            pb.stepSimulation(physicsClientId=cid)
+        except (TypeError, pb.error):
+            self._require_open()
+            raise
         self._time_s += self.dt_s
         self._read()
         self._check()
@@ -386,9 +476,11 @@ class DeltaSim:
 
     def _check(self) -> None:
         if not (np.isfinite(self._alpha).all() and np.isfinite(self._pos).all() and np.isfinite(self._vel).all()):
+            self._needs_rebuild = True
             raise SimulationError(f"simulation produced NaN at t = {self._time_s:.4f} s")
         err = self.closure_error_m()
         if err > self.closure_tol_m:
+            self._needs_rebuild = True
             raise SimulationError(
                 f"loop closure error {err * 1e3:.3f} mm exceeds {self.closure_tol_m * 1e3:.3f} mm at "
                 f"t = {self._time_s:.4f} s (alpha = {np.round(self._alpha, 4).tolist()} rad)"
@@ -406,17 +498,49 @@ class DeltaSim:
 
     def save_state(self) -> int:
         """A PyBullet snapshot id (``restore_state`` brings it back; the drive rotor is not in it)."""
-        return pb.saveState(physicsClientId=self.client_id)
+        self._require_open()
+        state_id = pb.saveState(physicsClientId=self.client_id)
+        self._saved_states.add(state_id)
+        return state_id
 
     def restore_state(self, state_id: int) -> None:
-        pb.restoreState(stateId=state_id, physicsClientId=self.client_id)
+        """Bring back a snapshot of ``save_state`` (of this world: a rebuild after a blow-up drops them)."""
+        self._require_open()
+        if not (isinstance(state_id, int | np.integer) and int(state_id) in self._saved_states):
+            known = sorted(self._saved_states)
+            raise DeltaInputError(
+                f"state_id must be an id returned by this DeltaSim's save_state() (known: {known}), got {state_id!r}"
+            )
+        pb.restoreState(stateId=int(state_id), physicsClientId=self.client_id)
         self._read()
 
+    # -- lifetime -----------------------------------------------------------------------------
+    def _require_open(self) -> None:
+        if self._closed:
+            raise ClosedError("this DeltaSim was closed; make a new DeltaSim")
+
+    @property
+    def closed(self) -> bool:
+        """Whether ``close()`` was called."""
+        return self._closed
+
     def close(self) -> None:
-        """Disconnect the physics client (idempotent)."""
-        if getattr(self, "client_id", None) is not None and pb.isConnected(self.client_id):
-            pb.disconnect(physicsClientId=self.client_id)
-        self.client_id = None  # type: ignore[assignment]
+        """Disconnect the physics client (idempotent); every later call that needs physics raises
+        ClosedError."""
+        cid = getattr(self, "client_id", None)
+        if cid is not None and pb.isConnected(cid):
+            pb.disconnect(physicsClientId=cid)
+        self.client_id = None
+        self._closed = True
+        self._saved_states = set()
+
+    def __reduce_ex__(self, protocol: object) -> object:
+        """A DeltaSim owns a physics client, which cannot be shared or pickled: refuse clearly
+        instead of handing out a copy whose garbage collection disconnects the original."""
+        raise DeltaInputError(
+            "a DeltaSim cannot be copied or pickled (it owns a PyBullet physics client); make a new "
+            "DeltaSim(params, drive, physics_hz, solver=...) and reset it to the state you need"
+        )
 
     def __del__(self) -> None:
         try:

@@ -18,6 +18,7 @@ hand feels is what the reward scores.
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import sys
@@ -34,7 +35,19 @@ from delta_gym.envs.observation import ObservationLayout
 from delta_gym.envs.randomization import randomize_dynamics
 from delta_gym.envs.rendering import EpisodeRenderer
 from delta_gym.envs.reward import Reward, workspace_failure
-from delta_gym.errors import DeltaInputError, SimulationError
+from delta_gym.errors import (
+    ClosedError,
+    DeltaInputError,
+    SimulationError,
+    SingularPoseError,
+    UnreachablePoseError,
+    as_float_array,
+    check_choice,
+    check_int,
+    check_nonnegative,
+    check_number,
+    check_positive,
+)
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
@@ -98,43 +111,51 @@ class DeltaHapticEnv(gym.Env):
     ) -> None:
         self._init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         super().__init__()
-        rates_ok = all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in (physics_hz, control_hz))
-        ratio = physics_hz / control_hz if rates_ok else 0.0
-        if not (rates_ok and abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1):
+        physics_hz = check_positive(physics_hz, "physics_hz")
+        control_hz = check_positive(control_hz, "control_hz")
+        ratio = physics_hz / control_hz
+        if not (abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1):
             raise DeltaInputError(f"physics_hz ({physics_hz}) must be a positive multiple of control_hz ({control_hz})")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise DeltaInputError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         if render_mode == "human" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
             # pybullet.connect(GUI) without an X server exits the interpreter: refuse instead.
             raise DeltaInputError("render_mode='human' needs a display (DISPLAY is unset); use 'rgb_array'")
+        for name, flag in (("randomize", randomize), ("force_sensor", force_sensor), ("operator", operator)):
+            if not isinstance(flag, bool | np.bool_):
+                raise DeltaInputError(f"{name} must be True or False, got {flag!r}")
+        if not isinstance(params, DeltaParams):
+            raise DeltaInputError(f"params must be a DeltaParams, got {type(params).__name__}")
+        if drive is not None and not isinstance(drive, DriveParams):
+            raise DeltaInputError(f"drive must be a DriveParams or None, got {type(drive).__name__}")
+        self.render_size = _render_size(render_size)
+        self.episode_s = check_number(episode_s, "episode_s", 1.0 / control_hz)
+        self.residual_limit_nm = check_nonnegative(residual_limit_nm, "residual_limit_nm")
+        self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost)
+        self.task = _make_task(task, params, task_kwargs)
+        compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
         self.params = params
         self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
         self.n_substeps = int(round(ratio))
         self.dt_s = 1.0 / physics_hz
-        self.episode_s = float(episode_s)
-        self.residual_limit_nm = float(residual_limit_nm)
-        self.reward = Reward(float(force_scale_n), float(action_penalty), float(failure_penalty), float(max_step_cost))
         self.randomize = bool(randomize)
         self.force_sensor = bool(force_sensor)
         self.operator = bool(operator)
         self.nominal_drive = drive if drive is not None else DriveParams()
-        self.task = task if isinstance(task, Task) else TASKS[task](params, **(task_kwargs or {}))
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
+        self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=render_mode == "human", solver=solver)
-        self.servo = ServoLoop(
-            self.sim,
-            make_compensator(compensator, params, calibration),
-            velocity_cutoff_hz,
-            accel_cutoff_hz,
-            residual_law,
-        )
+        try:
+            self.servo = ServoLoop(self.sim, compensator_obj, velocity_cutoff_hz, accel_cutoff_hz, residual_law)
+        except BaseException:
+            self.sim.close()
+            raise
         self.hand = OperatorHand(arm)
         self.layout = ObservationLayout(self.nominal_drive.joint_torque_limit_nm, self.force_sensor)
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.render_size = render_size
         self.renderer = EpisodeRenderer(self.sim, render_size)
         self._episode = None
         self._world_active = False
@@ -159,6 +180,9 @@ class DeltaHapticEnv(gym.Env):
 
     # -- gym API --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        self._require_open()
+        if seed is not None and not (isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0):
+            raise DeltaInputError(f"seed must be an integer >= 0 or None, got {seed!r}")
         super().reset(seed=seed)
         rng = self.np_random
         if self.randomize:
@@ -177,9 +201,10 @@ class DeltaHapticEnv(gym.Env):
         return self._observation(), info
 
     def step(self, action):
+        self._require_open()
         if self._episode is None:
             raise DeltaInputError("call reset() before step()")
-        a = np.asarray(action, dtype=float).reshape(-1)
+        a = as_float_array(action, "action").reshape(-1)
         if a.shape != (3,) or not np.isfinite(a).all():
             raise DeltaInputError(f"action must be 3 finite values, got {action!r}")
         a = np.clip(a, -1.0, 1.0)
@@ -197,7 +222,7 @@ class DeltaHapticEnv(gym.Env):
                 f_des = state.f_des_n
                 f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps) if self.operator else np.zeros(3)
                 if self.operator:
-                    sim.apply_handle_force(f_hand)
+                    sim.apply_handle_force_fast(f_hand)
                 servo.tick()
                 saturated |= bool(sim.saturated.any())
                 f_felt = -f_hand
@@ -210,7 +235,9 @@ class DeltaHapticEnv(gym.Env):
                 peak = max(peak, e2)
                 self._hand_force = f_hand
         except SimulationError as exc:
-            failure = f"simulation: {exc}"
+            failure = f"simulation: {exc}"  # the next reset() rebuilds the world
+        except (UnreachablePoseError, SingularPoseError) as exc:
+            failure = f"singularity: {exc}"  # the encoders read a pose the compensator cannot handle
         self._last_action = a
         mean_sq = err_sq / self.n_substeps
         if failure is None:
@@ -247,15 +274,50 @@ class DeltaHapticEnv(gym.Env):
 
     # -- rendering ----------------------------------------------------------------------------------
     def render(self):
+        self._require_open()
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
             return None
+        if self._episode is None:
+            raise DeltaInputError("call reset() before render()")
         wall = float(self._episode.world.point_m[2]) if self._world_active else None
         self.renderer.update(self.hand.position_m, wall)
         if self.render_mode == "human":
             return None
         return self.renderer.frame()
 
+    def _require_open(self) -> None:
+        if getattr(self, "_closed", False):
+            raise ClosedError("this DeltaHapticEnv was closed; make a new one (gym.make)")
+
     def close(self) -> None:
+        """Close the physics client (idempotent); reset, step and render raise ClosedError after."""
         if getattr(self, "sim", None) is not None:
             self.sim.close()
+        self._closed = True
+
+
+def _render_size(size: object) -> tuple[int, int]:
+    """(width, height) in pixels, each in [1, 4096]."""
+    try:
+        w, h = size  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise DeltaInputError(f"render_size must be a pair (width, height) of pixels, got {size!r}") from None
+    return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
+
+
+def _make_task(task: str | Task, params: DeltaParams, task_kwargs: dict | None) -> Task:
+    """The Task instance, or the named task built with ``task_kwargs``."""
+    if isinstance(task, Task):
+        if task_kwargs:
+            raise DeltaInputError("task_kwargs only apply to a task given by name")
+        return task
+    check_choice(task, "task", tuple(TASKS))
+    if task_kwargs is not None and not isinstance(task_kwargs, dict):
+        raise DeltaInputError(f"task_kwargs must be a dict or None, got {type(task_kwargs).__name__}")
+    cls = TASKS[task]
+    try:
+        inspect.signature(cls).bind(params, **(task_kwargs or {}))
+    except TypeError as exc:
+        raise DeltaInputError(f"task_kwargs for task {task!r}: {exc}") from None
+    return cls(params, **(task_kwargs or {}))

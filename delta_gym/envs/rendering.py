@@ -19,10 +19,13 @@ class EpisodeRenderer:
         self.sim = sim
         self.size = size
         self._visuals: dict[str, int] = {}
+        self._generation = sim.generation
 
     def update(self, hand_position_m: np.ndarray, wall_height_m: float | None) -> None:
         """Move the visuals: the hand at ``hand_position_m``, the wall at ``wall_height_m`` (None: no wall)."""
         cid = self.sim.client_id
+        if self._generation != self.sim.generation:  # the sim rebuilt its world after a blow-up
+            self._visuals, self._generation = {}, self.sim.generation
         if "hand" not in self._visuals:
             shape = pb.createVisualShape(
                 pb.GEOM_SPHERE, radius=0.025, rgbaColor=[0.95, 0.75, 0.6, 1.0], physicsClientId=cid

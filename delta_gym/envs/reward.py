@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from delta_gym.errors import check_nonnegative, check_positive
 from delta_gym.model.kinematics import singularity_measures
 from delta_gym.model.params import DeltaParams
 
@@ -33,6 +34,15 @@ class Reward:
     action_penalty: float = 0.01
     failure_penalty: float = 100.0
     max_step_cost: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name, check in (
+            ("force_scale_n", check_positive),
+            ("action_penalty", check_nonnegative),
+            ("failure_penalty", check_nonnegative),
+            ("max_step_cost", check_positive),
+        ):
+            object.__setattr__(self, name, check(getattr(self, name), name))
 
     def step(self, mean_sq_error_n2: float, action: np.ndarray, failed: bool) -> float:
         """Reward of one control step from the mean squared force error (N^2) over its physics steps."""
