@@ -14,12 +14,35 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from delta_gym.cli_args import (
+    Parser,
+    calibration_file,
+    check_output_dir,
+    check_output_file,
+    env_id,
+    finite_float,
+    int_at_least,
+    nonnegative_int,
+    one_line,
+    policy_file,
+    positive_int,
+    print_error,
+)
+from delta_gym.errors import DeltaInputError
+
 DEFAULT_OUT_ROOT = Path("out")
 
 
 def _out_dir(args: argparse.Namespace) -> Path:
     """``--out`` if given, else ``out/<subcommand>``."""
     return Path(args.out) if args.out is not None else DEFAULT_OUT_ROOT / args.command
+
+
+def _check_outputs(args: argparse.Namespace, out_dir: bool = True) -> Path | None:
+    """Check (and create) the output folder and the ``--json`` file's folder before the work starts."""
+    if getattr(args, "json", None) is not None:
+        check_output_file(args.json, "--json")
+    return check_output_dir(_out_dir(args)) if out_dir else None
 
 
 def _add_out(parser: argparse.ArgumentParser) -> None:
@@ -45,16 +68,15 @@ def _write_json(data: dict, json_path: str | None, console) -> None:
 
 def cmd_workspace(args: argparse.Namespace) -> int:
     """Sweep the workspace, save the figures and print the summary table."""
+    out = _check_outputs(args)
     from delta_gym.model.workspace import DEFAULT_JOINT_RESOLUTION, compute_workspace
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.workspace import save_workspace_figures, workspace_table
 
-    out = _out_dir(args)
-    res = args.resolution or DEFAULT_JOINT_RESOLUTION
+    res = args.resolution if args.resolution is not None else DEFAULT_JOINT_RESOLUTION
+    grid = args.grid_resolution if args.grid_resolution is not None else max(8, round(1.125 * res))
     with rich_progress(not args.no_progress) as progress:
-        result = compute_workspace(
-            joint_resolution=res, grid_resolution=args.grid_resolution or max(8, round(1.125 * res)), progress=progress
-        )
+        result = compute_workspace(joint_resolution=res, grid_resolution=grid, progress=progress)
     files = save_workspace_figures(result, out)
     (out / "workspace.json").write_text(json.dumps(result.summary(), indent=2))
     con = console()
@@ -69,11 +91,13 @@ def add_workspace(sub: argparse._SubParsersAction) -> None:
     _add_out(p)
     p.add_argument(
         "--resolution",
-        type=int,
+        type=int_at_least(4),
         default=None,
         help="joint-sweep points per joint (default: delta_gym.workspace.DEFAULT_JOINT_RESOLUTION = 64)",
     )
-    p.add_argument("--grid-resolution", type=int, default=None, help="Cartesian cells per axis (default 1.125 x res.)")
+    p.add_argument(
+        "--grid-resolution", type=int_at_least(4), default=None, help="Cartesian cells per axis (default 1.125 x res.)"
+    )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=cmd_workspace)
 
@@ -83,10 +107,11 @@ def add_workspace(sub: argparse._SubParsersAction) -> None:
 
 def cmd_paper(args: argparse.Namespace) -> int:
     """Analytic torques of the paper's Figs. 7-9: CSV, one PNG per force, printed at 0 and 10 deg."""
+    out = _check_outputs(args)
     from delta_gym.report.console import console
     from delta_gym.report.paper import paper_table, write_paper
 
-    torques, files = write_paper(_out_dir(args))
+    torques, files = write_paper(out)
     con = console()
     con.print(paper_table(torques))
     for path in files.values():
@@ -105,6 +130,7 @@ def add_paper(sub: argparse._SubParsersAction) -> None:
 
 def cmd_bench_model(args: argparse.Namespace) -> int:
     """Speed and accuracy of the analytic model."""
+    _check_outputs(args, out_dir=False)
     from delta_gym.bench.model_speed import ModelBenchConfig, as_json, run_model_benchmark
     from delta_gym.report.console import console
     from delta_gym.report.speed import model_speed_table
@@ -147,20 +173,16 @@ URDF_OVERRIDES: tuple[tuple[str, str], ...] = (
 
 def cmd_urdf(args: argparse.Namespace) -> int:
     """Write delta.urdf and delta_closures.json for the default (or overridden) geometry."""
+    out = _check_outputs(args)
     from rich.console import Console
 
     from delta_gym.device.description import write_description
-    from delta_gym.errors import DeltaInputError
     from delta_gym.model.params import DEFAULT_PARAMS
 
     changes = {name: getattr(args, name) for name, _ in URDF_OVERRIDES if getattr(args, name) is not None}
     console = Console()
-    try:
-        params = DEFAULT_PARAMS.replace(**changes)
-    except DeltaInputError as exc:
-        Console(stderr=True).print(f"[red]error:[/] {exc}")
-        return 2
-    files = write_description(_out_dir(args), params)
+    params = DEFAULT_PARAMS.replace(**changes)  # a DeltaInputError is one line and exit status 2
+    files = write_description(out, params)
     if changes:
         console.print("overrides: " + ", ".join(f"{k} = {v:g}" for k, v in changes.items()))
     for path in files:
@@ -172,7 +194,9 @@ def add_urdf(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("urdf", help="write the device's URDF and loop-closure file (optionally modified geometry)")
     _add_out(p)
     for name, help_text in URDF_OVERRIDES:
-        p.add_argument("--" + name.replace("_", "-"), dest=name, type=float, default=None, metavar="X", help=help_text)
+        p.add_argument(
+            "--" + name.replace("_", "-"), dest=name, type=finite_float, default=None, metavar="X", help=help_text
+        )
     p.set_defaults(func=cmd_urdf)
 
 
@@ -181,6 +205,7 @@ def add_urdf(sub: argparse._SubParsersAction) -> None:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     """Validate the simulated device against the analytic model, print its figures, write its files."""
+    _check_outputs(args)
     from delta_gym.device.validation import run_validation
     from delta_gym.report.console import c_stdout_to_stderr, console, rich_progress
     from delta_gym.report.validation import validation_table, write_validation
@@ -213,6 +238,7 @@ def add_validate(sub: argparse._SubParsersAction) -> None:
 def cmd_bench_sim(args: argparse.Namespace) -> int:
     """Speed of the PyBullet device and the solver's accuracy-versus-speed trade-off; ``--json -``
     writes the JSON to stdout (the tables then go to stderr)."""
+    _check_outputs(args, out_dir=False)
     from delta_gym.bench.sim_speed import BenchSimConfig, as_json, run_sim_benchmark
     from delta_gym.report.console import c_stdout_to_stderr, console, rich_progress
     from delta_gym.report.speed import sim_speed_tables
@@ -242,13 +268,15 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Record static holding data on the simulated device and identify the lumped masses."""
+    path = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json"
+    check_output_file(path, "--out")
     from delta_gym.device.calibration import calibrate
     from delta_gym.report.calibration import calibration_table
     from delta_gym.report.console import console, rich_progress
 
     with rich_progress(not args.no_progress) as progress:
         result = calibrate(n_poses=args.poses, seed=args.seed, progress=progress)
-    path = result.write(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json")
+    path = result.write(path)
     con = console()
     con.print(calibration_table(result))
     con.print(f"wrote {path} (use it with compensator='calibrated', calibration='{path}')")
@@ -260,8 +288,8 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out", metavar="FILE", default=None, help="calibration JSON (default out/calibrate/calibration.json)"
     )
-    p.add_argument("--poses", type=int, default=40, help="number of holding poses")
-    p.add_argument("--seed", type=int, default=777)
+    p.add_argument("--poses", type=int_at_least(2), default=40, help="number of holding poses (>= 2)")
+    p.add_argument("--seed", type=nonnegative_int, default=777)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_calibrate)
 
@@ -271,12 +299,12 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """The compensation-quality benchmark over every controller."""
+    out = _check_outputs(args)
     from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
     from delta_gym.report.benchmark import benchmark_table, write_benchmark
     from delta_gym.report.console import console, rich_progress
 
     cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
-    out = _out_dir(args)
     with rich_progress(not args.no_progress) as progress:
         results = run_compensation_benchmark(cfg, policy=args.policy, calibration=args.calibration, progress=progress)
     console().print(benchmark_table(results, cfg))
@@ -288,9 +316,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def add_bench(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="compensation-quality benchmark: none, analytic, calibrated, exact, residual")
     _add_out(p)
-    p.add_argument("--policy", default=None, help="residual policy zip (default: the shipped one)")
-    p.add_argument("--calibration", default=None, help="calibration JSON (default: the shipped one)")
-    p.add_argument("--episodes", type=int, default=4, help="held-out episodes per speed class")
+    p.add_argument("--policy", type=policy_file, default=None, help="residual policy zip (default: the shipped ones)")
+    p.add_argument(
+        "--calibration", type=calibration_file, default=None, help="calibration JSON (default: the shipped one)"
+    )
+    p.add_argument("--episodes", type=positive_int, default=4, help="held-out episodes per speed class")
     p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_bench)
@@ -301,6 +331,7 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
 
 def cmd_bench_env(args: argparse.Namespace) -> int:
     """Control steps per second of each env and its overhead against the bare simulation."""
+    _check_outputs(args, out_dir=False)
     from delta_gym.bench.env_speed import run_env_benchmark
     from delta_gym.report.console import console
     from delta_gym.report.speed import env_speed_table
@@ -314,8 +345,8 @@ def cmd_bench_env(args: argparse.Namespace) -> int:
 
 def add_bench_env(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench-env", help="benchmark the Gymnasium envs (steps/s, overhead over the simulation)")
-    p.add_argument("--steps", type=int, default=400, help="control steps per repeat")
-    p.add_argument("--json", metavar="FILE", default=None)
+    p.add_argument("--steps", type=positive_int, default=400, help="control steps per repeat")
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON")
     p.set_defaults(func=cmd_bench_env)
 
 
@@ -324,6 +355,8 @@ def add_bench_env(sub: argparse._SubParsersAction) -> None:
 
 def cmd_record(args: argparse.Namespace) -> int:
     """Render one episode (tiny renderer, no display needed) to an animated GIF."""
+    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
+    check_output_file(out, "--out")
     import gymnasium as gym
     import numpy as np
     from PIL import Image
@@ -340,8 +373,6 @@ def cmd_record(args: argparse.Namespace) -> int:
         if term or trunc:
             break
     env.close()
-    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
-    out.parent.mkdir(parents=True, exist_ok=True)
     frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(1000 * args.every / 100), loop=0)
     print(f"wrote {out} ({len(frames)} frames)")
     return 0
@@ -349,12 +380,45 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 def add_record(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("record", help="record an episode of an env as a GIF")
-    p.add_argument("--env", default="DeltaHapticWall-v0")
+    p.add_argument("--env", type=env_id, default="DeltaHapticWall-v0", help="a delta_gym env id")
     p.add_argument("--out", default=None, help="GIF path (default out/record/<env>.gif)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--steps", type=int, default=300, help="control steps")
-    p.add_argument("--every", type=int, default=3, help="keep every n-th frame")
+    p.add_argument("--seed", type=nonnegative_int, default=0)
+    p.add_argument("--steps", type=positive_int, default=300, help="control steps")
+    p.add_argument("--every", type=positive_int, default=3, help="keep every n-th frame")
     p.set_defaults(func=cmd_record)
+
+
+# --- soak ----------------------------------------------------------------------------------------
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    """A long run with random residual actions: RSS over time, closure error, terminations, exceptions."""
+    out = _check_outputs(args)
+    from delta_gym.bench.soak import run_soak
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.soak import soak_table, write_soak
+
+    with rich_progress(not args.no_progress) as progress:
+        result = run_soak(args.steps, args.env, args.seed, args.samples, progress=progress)
+    con = console()
+    con.print(soak_table(result))
+    for path in write_soak(result, out, plot=not args.no_plot):
+        con.print(f"wrote {path}")
+    _write_json(result.as_json(), args.json, con)
+    return 1 if result.exceptions else 0
+
+
+def add_soak(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("soak", help="soak test: many physics steps with random actions (memory, closure, failures)")
+    _add_out(p)
+    p.add_argument("--steps", type=positive_int, default=1_000_000, help="physics steps (default 1,000,000)")
+    p.add_argument("--env", type=env_id, default="DeltaHaptic-v0", help="a delta_gym env id")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the actions and episodes")
+    p.add_argument("--samples", type=int_at_least(2), default=200, help="RSS samples over the run")
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
+    p.add_argument("--no-plot", action="store_true", help="skip the RSS figure")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=cmd_soak)
 
 
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
@@ -369,23 +433,48 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_calibrate,
     add_bench_env,
     add_record,
+    add_soak,
 ]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="delta-gym", description="Simulator and benchmark for a cable-driven 3-DOF delta haptic device."
     )
+    debug_help = "show the full traceback of an error (default: one line on stderr)"
+    parser.add_argument("--debug", action="store_true", help=debug_help)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for add in SUBCOMMANDS:
         add(sub)
+    for p in sub.choices.values():  # ``delta-gym bench --debug`` works too
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``delta-gym`` console script; returns the exit status."""
+    """Entry point of the ``delta-gym`` console script; returns the exit status.
+
+    Bad input (a ``DeltaInputError``, or an argparse error) ends with one line on stderr,
+    ``delta-gym <command>: error: ...``, and status 2; any other failure with one line and status 1.
+    ``--debug`` lets the exception through, with its traceback."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except DeltaInputError as exc:
+        if args.debug:
+            raise
+        print_error(args.command, one_line(exc))
+        return 2
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print_error(args.command, "interrupted")
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the CLI's contract: one line unless --debug
+        if args.debug:
+            raise
+        print_error(args.command, f"{type(exc).__name__}: {one_line(exc)} (run with --debug for the traceback)")
+        return 1
 
 
 if __name__ == "__main__":

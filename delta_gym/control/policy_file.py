@@ -16,11 +16,14 @@ from __future__ import annotations
 
 import json
 import pickle
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from delta_gym.errors import DeltaInputError
 
 #: SB3 algorithms a policy file may name.
 ALGORITHMS = ("sac", "td3")
@@ -75,14 +78,25 @@ def _normalization_paths(path: Path) -> tuple[Path, Path]:
 
 
 def load_policy(path: str | Path) -> PolicyFile:
-    """Read a policy written by ``save_policy`` (or by ``training/train.py``)."""
+    """Read a policy written by ``save_policy`` (or by ``training/train.py``); a missing or unreadable
+    file raises DeltaInputError naming the path as given."""
+    given = path
     path = Path(path)
+    if not path.is_file() and path.suffix != ".zip" and path.with_name(path.name + ".zip").is_file():
+        path = path.with_name(path.name + ".zip")
+    if not path.is_file():
+        raise DeltaInputError(f"policy file {str(given)!r} does not exist or is not a file")
     meta_path = path.with_suffix(".json")
     if not meta_path.exists():
         meta_path = path.with_name("policy.json")
     meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
     out = PolicyFile(model=None, metadata=meta)
-    out.model = _algorithm_class(out.algo).load(path, device="cpu")
+    if out.algo not in ALGORITHMS:
+        raise DeltaInputError(f"policy metadata {str(meta_path)!r}: algo must be one of {ALGORITHMS}, got {out.algo!r}")
+    try:
+        out.model = _algorithm_class(out.algo).load(path, device="cpu")
+    except (zipfile.BadZipFile, KeyError, EOFError) as exc:
+        raise DeltaInputError(f"policy file {str(given)!r} is not a stable-baselines3 model: {exc}") from None
     for norm in _normalization_paths(path):
         if norm.exists():
             with norm.open("rb") as fh:
