@@ -13,7 +13,6 @@ import json
 import math
 import tempfile
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,19 +21,20 @@ from numpy.typing import ArrayLike
 
 from delta_gym.device.description import joint_positions, packaged_description, write_description
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
+from delta_gym.device.sim_types import SimState, SolverSettings
 from delta_gym.errors import (
     ClosedError,
     DeltaInputError,
     SimulationError,
     as_float_array,
     as_vec3,
-    check_int,
-    check_number,
     check_positive,
 )
 from delta_gym.model.kinematics import fk_components, forward_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
+
+__all__ = ["DeltaSim", "SimState", "SolverSettings"]
 
 
 def _one_vec3(x: ArrayLike, name: str) -> np.ndarray:
@@ -43,42 +43,6 @@ def _one_vec3(x: ArrayLike, name: str) -> np.ndarray:
     if arr.size != 3:
         raise DeltaInputError(f"{name} must hold one 3-vector, got shape {arr.shape}")
     return arr.reshape(3)
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """PyBullet constraint-solver settings; the trade-off of accuracy against speed is measured by
-    ``delta-gym bench-sim``. ``erp`` is the global error reduction of the point-to-point closures,
-    ``gear_erp`` that of the parallelogram gears. The defaults are the cheapest measured setting
-    that keeps the loop-closure error under 0.01 mm with margin during 4 s of fast reaches at up to
-    0.7 m/s (max 0.004 mm at 25 iterations with 4 inner; 0.010 mm at 20, 0.034 mm at 10)."""
-
-    iterations: int = 25
-    inner_iterations: int = 4
-    erp: float = 0.8
-    closure_max_force_n: float = 1e5
-    gear_erp: float = 0.8
-
-    def __post_init__(self) -> None:
-        check_int(self.iterations, "SolverSettings.iterations", 1, 10_000)
-        check_int(self.inner_iterations, "SolverSettings.inner_iterations", 1, 1_000)
-        check_number(self.erp, "SolverSettings.erp", 0.0, 1.0, low_open=True)
-        check_positive(self.closure_max_force_n, "SolverSettings.closure_max_force_n")
-        check_number(self.gear_erp, "SolverSettings.gear_erp", 0.0, 1.0, low_open=True)
-
-
-@dataclass
-class SimState:
-    """What one physics step leaves behind (SI units, base frame)."""
-
-    time_s: float
-    alpha_rad: np.ndarray  # true disk angles
-    alpha_dot_radps: np.ndarray
-    encoder_alpha_rad: np.ndarray  # what the encoders report
-    handle_pos_m: np.ndarray
-    handle_vel_mps: np.ndarray
-    joint_torque_nm: np.ndarray  # torque the drive delivered at the disks after saturation (excl. friction)
-    saturated: np.ndarray  # per joint: the command was clipped
 
 
 class DeltaSim:

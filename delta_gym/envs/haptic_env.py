@@ -220,7 +220,7 @@ class DeltaHapticEnv(gym.Env):
         try:
             for _ in range(self.n_substeps):
                 f_des = state.f_des_n
-                f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps) if self.operator else np.zeros(3)
+                f_hand = hand.step_fast(dt, sim.handle_pos_m, sim.handle_vel_mps) if self.operator else np.zeros(3)
                 if self.operator:
                     sim.apply_handle_force_fast(f_hand)
                 servo.tick()

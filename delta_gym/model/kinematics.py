@@ -202,15 +202,17 @@ def inverse_kinematics_masked(
     p = params
     q = _to_limb(position)  # (..., 3 limbs, 3)
     qx, qy, qz = q[..., 0], q[..., 1], q[..., 2] - (p.base_radius_m - p.platform_radius_m)
-    # Limb constraint as A cos(alpha) + B sin(alpha) = C.
-    A, B = qz, qx
-    C = (qx**2 + qy**2 + qz**2 + p.disk_radius_m**2 - p.bar_length_m**2) / (2.0 * p.disk_radius_m)
-    disc = A**2 + B**2 - C**2
-    ok_limb = (disc >= 0.0) & (B > 0.0)
-    # Tangent half angle t = tan(alpha/2): (A + C) t^2 - 2 B t + (C - A) = 0. The working branch is
-    # the root t = (B - sqrt(disc)) / (A + C), written in the form that stays finite for B > 0.
-    t = (C - A) / (B + np.sqrt(np.where(ok_limb, disc, 0.0)))
-    alpha = 2.0 * np.arctan(t)
+    # Unreachable entries (far away: squares overflow; behind the base: B <= 0) are masked below.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        # Limb constraint as A cos(alpha) + B sin(alpha) = C.
+        A, B = qz, qx
+        C = (qx**2 + qy**2 + qz**2 + p.disk_radius_m**2 - p.bar_length_m**2) / (2.0 * p.disk_radius_m)
+        disc = A**2 + B**2 - C**2
+        ok_limb = (disc >= 0.0) & (B > 0.0)
+        # Tangent half angle t = tan(alpha/2): (A + C) t^2 - 2 B t + (C - A) = 0. The working branch is
+        # the root t = (B - sqrt(disc)) / (A + C), written in the form that stays finite for B > 0.
+        t = (C - A) / (B + np.sqrt(np.where(ok_limb, disc, 0.0)))
+        alpha = 2.0 * np.arctan(t)
     ok = ok_limb.all(axis=-1)
     return np.where(ok[..., None], alpha, np.nan), ok
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike
 
-from delta_gym.errors import DeltaInputError, as_vec3
+from delta_gym.errors import DeltaInputError, as_vec3, check_positive
 from delta_gym.model.trajectory import MinimumJerkPath
 
 # ----------------------------------------------------------------------------------------------
@@ -168,14 +168,19 @@ class OperatorHand:
         """Advance the hand by ``dt_s`` against a handle at ``handle_pos``/``handle_vel`` (held fixed
         over the step) and return the grip force (N, (3,)) it applied to the handle during the step
         (evaluated at the start of the step, as a zero-order hold)."""
-        if not dt_s > 0.0:
-            raise DeltaInputError(f"dt_s must be positive, got {dt_s}")
+        check_positive(dt_s, "dt_s")
+        for name, value in (("handle_pos", handle_pos), ("handle_vel", handle_vel)):
+            if as_vec3(value, name).size != 3:
+                raise DeltaInputError(f"{name} must hold one 3-vector, got shape {np.shape(value)}")
+        return self.step_fast(dt_s, handle_pos, handle_vel)
+
+    def step_fast(self, dt_s: float, handle_pos: np.ndarray, handle_vel: np.ndarray) -> np.ndarray:
+        """``step`` without the input checks, for the env's inner loop: ``dt_s`` > 0 and two finite
+        float arrays of 3 entries (the caller guarantees it)."""
         motion = self._require_motion()
         s, self._hint = motion.sample_floats(self._t, self._hint)
         p = np.asarray(handle_pos, dtype=float).ravel().tolist()
         v = np.asarray(handle_vel, dtype=float).ravel().tolist()
-        if len(p) != 3 or len(v) != 3:
-            raise DeltaInputError("handle_pos and handle_vel must have shape (3,)")
         e, ed = self._e, self._ed
         kg, bg = self._kg, self._bg
         f = [kg * (s[i] + e[i] - p[i]) + bg * (s[3 + i] + ed[i] - v[i]) for i in range(3)]

@@ -6,13 +6,12 @@ forces of shape (..., 3) (N), so one call can evaluate a whole trajectory or a w
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from delta_gym.errors import DeltaInputError, as_vec3
+from delta_gym.errors import DeltaInputError, as_vec3, check_nonnegative, check_positive
 
 #: Default wall stiffness (N/m). CHAI3D's device tables give K_max = 5000 N/m for the delta.3 and
 #: omega.3 and 3000 N/m for the Falcon at a 1 kHz loop. This device carries a heavier moving mass
@@ -82,14 +81,16 @@ class VirtualWall(VirtualEnvironment):
         n = as_vec3(normal, "normal")
         if point.shape != (3,) or n.shape != (3,):
             raise DeltaInputError(f"point_m and normal must have shape (3,), got {point.shape} and {n.shape}")
+        biggest = float(np.abs(n).max())
+        if not biggest > 0:
+            raise DeltaInputError(f"normal must be a non-zero vector, got {n.tolist()}")
+        if not 1e-100 < biggest < 1e100:
+            n = n / biggest  # a normal's length does not matter; keep its norm finite
         norm = float(np.linalg.norm(n))
         if not norm > 1e-12:
-            raise DeltaInputError("normal must be a non-zero vector")
-        k, b = float(stiffness_npm), float(damping_nspm)
-        if not (math.isfinite(k) and k > 0):
-            raise DeltaInputError(f"stiffness_npm must be positive and finite, got {stiffness_npm}")
-        if not (math.isfinite(b) and b >= 0):
-            raise DeltaInputError(f"damping_nspm must be non-negative and finite, got {damping_nspm}")
+            raise DeltaInputError(f"normal must be a non-zero vector, got {n.tolist()}")
+        k = check_positive(stiffness_npm, "stiffness_npm")
+        b = check_nonnegative(damping_nspm, "damping_nspm")
         self._point = point.copy()
         self._normal = n / norm
         self._point.setflags(write=False)
