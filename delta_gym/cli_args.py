@@ -24,8 +24,19 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line, ``<prog>: error: <message>``, exit status 2
     (argparse's default prints the whole usage first)."""
 
+    #: The subcommands' parsers (set by ``delta_gym.cli.build_parser``), so that unknown arguments
+    #: are reported by the subcommand they were given to.
+    commands: dict[str, argparse.ArgumentParser] = {}
+
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            target = self.commands.get(getattr(parsed, "command", None) or "", self)
+            target.error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed
 
 
 def int_at_least(low: int) -> Callable[[str], int]:

@@ -219,7 +219,7 @@ def test_item4_restore_of_an_unknown_state_id():
 def test_item4_render_before_reset():
     env = DeltaHapticEnv(render_mode="rgb_array")
     try:
-        with pytest.raises(DeltaInputError, match="reset"):
+        with pytest.raises(DeltaInputError, match=r"call reset\(\) before render\(\)"):
             env.render()
     finally:
         env.close()

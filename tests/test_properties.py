@@ -207,19 +207,28 @@ def test_hand_steps_finitely_or_raises(arm, handle_pos, handle_vel, dt_s):
 
 # --- the env constructor ------------------------------------------------------------------------
 
+
+def mostly(valid, invalid):
+    """Valid values four times as often as invalid ones, so that some envs get built."""
+    return st.one_of(valid, valid, valid, valid, invalid)
+
+
 env_values = {
-    "task": st.sampled_from(["free", "hold", "wall", "bogus", 3, None]),
-    "compensator": st.sampled_from(["analytic", "none", "exact", "calibrated", "oracle", 1.0]),
-    "physics_hz": st.sampled_from([1000.0, 500, 0.0, -1.0, math.nan, "1000"]),
-    "control_hz": st.sampled_from([100.0, 50, 300.0, 0, math.inf]),
-    "episode_s": st.one_of(st.floats(-1.0, 2.0), scalars),
-    "residual_limit_nm": st.one_of(st.floats(-1.0, 2.0), scalars),
-    "force_scale_n": st.one_of(st.floats(-1.0, 2.0), scalars),
-    "action_penalty": st.one_of(st.floats(-1.0, 1.0), scalars),
-    "max_step_cost": st.one_of(st.floats(-1.0, 20.0), scalars),
-    "velocity_cutoff_hz": st.one_of(st.floats(-10.0, 800.0), scalars),
-    "randomize": st.sampled_from([False, True, "yes", 0]),
-    "render_size": st.sampled_from([(64, 48), (0, 10), "big", (10.5, 3)]),
+    "task": mostly(st.sampled_from(["free", "hold", "wall"]), st.sampled_from(["bogus", 3, None])),
+    "compensator": mostly(st.sampled_from(["analytic", "none", "exact", "calibrated"]), st.sampled_from(["x", 1.0])),
+    "physics_hz": mostly(st.sampled_from([1000.0, 500]), st.sampled_from([0.0, -1.0, math.nan, "1000", 333.0])),
+    "control_hz": mostly(st.sampled_from([100.0, 50]), st.sampled_from([0, math.inf, 300.0])),
+    "episode_s": mostly(st.floats(0.02, 0.2), scalars),
+    "residual_limit_nm": mostly(st.floats(0.0, 2.0), scalars),
+    "force_scale_n": mostly(st.floats(0.01, 10.0), scalars),
+    "action_penalty": mostly(st.floats(0.0, 1.0), scalars),
+    "failure_penalty": mostly(st.floats(0.0, 1e3), scalars),
+    "max_step_cost": mostly(st.floats(0.01, 20.0), scalars),
+    "velocity_cutoff_hz": mostly(st.floats(1.0, 200.0), scalars),
+    "accel_cutoff_hz": mostly(st.floats(1.0, 200.0), scalars),
+    "randomize": mostly(st.booleans(), st.sampled_from(["yes", 0])),
+    "force_sensor": mostly(st.booleans(), st.sampled_from([None, 1])),
+    "render_size": mostly(st.tuples(st.integers(1, 64), st.integers(1, 64)), st.sampled_from([(0, 10), "big"])),
 }
 
 

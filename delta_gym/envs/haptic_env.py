@@ -55,6 +55,9 @@ from delta_gym.operator.hand import DEFAULT_ARM, ArmParams, OperatorHand
 from delta_gym.operator.tasks import TASKS, Task
 from delta_gym.operator.world import VirtualWall
 
+#: Longest episode (s): the task draws the whole motion at reset, a few segments per second.
+MAX_EPISODE_S = 3600.0
+
 
 class DeltaHapticEnv(gym.Env):
     """Residual gravity/transparency compensation on the simulated delta (see the module docstring).
@@ -129,7 +132,7 @@ class DeltaHapticEnv(gym.Env):
         if drive is not None and not isinstance(drive, DriveParams):
             raise DeltaInputError(f"drive must be a DriveParams or None, got {type(drive).__name__}")
         self.render_size = _render_size(render_size)
-        self.episode_s = check_number(episode_s, "episode_s", 1.0 / control_hz)
+        self.episode_s = check_number(episode_s, "episode_s", 1.0 / control_hz, MAX_EPISODE_S)
         self.residual_limit_nm = check_nonnegative(residual_limit_nm, "residual_limit_nm")
         self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost)
         self.task = _make_task(task, params, task_kwargs)

@@ -134,9 +134,14 @@ class GravityCompensator:
             (ax, ay, az), (bx, by, bz) = v[(i + 1) % 3], v[(i + 2) % 3]
             cross.append((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
         det = v[0][0] * cross[0][0] + v[0][1] * cross[0][1] + v[0][2] * cross[0][2]
+        # det = 0 only at unreachable or singular poses, which _check then reports.
+        if xp is np:
+            div = np.where(det != 0, det, 1.0)
+        else:
+            div = det if det != 0 else 1.0
         for i in range(3):
             vw = v[i][0] * w[i][0] + v[i][1] * w[i][1] + v[i][2] * w[i][2]
-            out.append(vw * (cross[i][0] * f[0] + cross[i][1] * f[1] + cross[i][2] * f[2]) / det)
+            out.append(vw * (cross[i][0] * f[0] + cross[i][1] * f[1] + cross[i][2] * f[2]) / div)
         return out, disc, det2, det
 
     def _check(self, disc, det2, det) -> None:
