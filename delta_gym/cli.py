@@ -400,7 +400,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
 
     with rich_progress(not args.no_progress) as progress:
         result = run_soak(args.steps, args.env, args.seed, args.samples, progress=progress)
-    con = console()
+    con = console(stderr=args.json == "-")  # ``--json -`` keeps stdout for the JSON
     con.print(soak_table(result))
     for path in write_soak(result, out, plot=not args.no_plot):
         con.print(f"wrote {path}")
