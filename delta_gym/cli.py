@@ -319,6 +319,117 @@ def add_bench_env(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_bench_env)
 
 
+# --- train ---------------------------------------------------------------------------------------
+
+
+def _yaml_overrides(items: Sequence[str]) -> dict:
+    """``KEY=VALUE`` pairs with YAML values (``--set``)."""
+    import yaml
+
+    from delta_gym.errors import DeltaInputError
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise DeltaInputError(f"--set expects KEY=VALUE, got {item!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train a residual policy with stable-baselines3 from a zoo-format hyperparameter file."""
+    from delta_gym.training.train import train
+
+    out = train(
+        args.env,
+        args.algo,
+        args.timesteps,
+        args.seed,
+        args.out,
+        args.n_envs,
+        args.eval_freq,
+        args.eval_episodes,
+        args.checkpoint_freq,
+        not args.no_progress,
+        _yaml_overrides(args.set),
+        args.hyperparams,
+    )
+    print(f"saved to {out} (policy.zip, policy.json, vecnormalize.pkl, best_model.zip; TensorBoard: {out / 'tb'})")
+    return 0
+
+
+def add_train(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a residual policy (SAC/TD3, zoo-format hyperparameters; [train] extra)")
+    p.add_argument("--env", default="DeltaHaptic-v0", help="registered id (with or without the delta_gym: prefix)")
+    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--timesteps", type=int, default=None, help="override n_timesteps of the hyperparameters")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=None, help="override n_envs (>1: subprocess workers)")
+    p.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_seed<seed>)")
+    p.add_argument("--hyperparams", default=None, metavar="YML", help="zoo-format file (default: the shipped one)")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="steps between held-out evaluations")
+    p.add_argument("--eval-episodes", type=int, default=4)
+    p.add_argument("--checkpoint-freq", type=int, default=50_000)
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    p.set_defaults(func=cmd_train)
+
+
+# --- sweep ---------------------------------------------------------------------------------------
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """One Optuna worker: run trials of a study in a shared storage (SQLite or PostgreSQL)."""
+    import optuna
+
+    from delta_gym.training.sweep import SweepConfig, best_policy_path, run_sweep
+
+    env_kwargs = _yaml_overrides(args.env_kwargs)
+    cfg = SweepConfig(
+        env_id=args.env.removeprefix("delta_gym:"),
+        algo=args.algo,
+        timesteps=args.timesteps,
+        n_evaluations=args.n_evaluations,
+        eval_episodes=args.eval_episodes,
+        seed_base=args.seed,
+        out=Path(args.out),
+        env_kwargs=env_kwargs or None,
+        overrides=_yaml_overrides(args.set) or None,
+    )
+    study = run_sweep(args.study, args.storage, args.n_trials, cfg, args.pruner, args.total_trials)
+    states = [t.state for t in study.trials]
+    done = sum(s == optuna.trial.TrialState.COMPLETE for s in states)
+    pruned = sum(s == optuna.trial.TrialState.PRUNED for s in states)
+    print(f"study {study.study_name}: {len(states)} trials ({done} complete, {pruned} pruned)")
+    if done:
+        best = study.best_trial
+        print(f"best trial {best.number}: value {best.value:.3f}, params {best.params}")
+        print(f"best policy: {best_policy_path(study)}")
+    return 0
+
+
+def add_sweep(sub: argparse._SubParsersAction) -> None:
+    from delta_gym.training.sweep import DEFAULT_STORAGE, PRUNERS
+
+    p = sub.add_parser("sweep", help="Optuna sweep worker (SQLite or a shared PostgreSQL URL; [sweep] extra)")
+    p.add_argument("--study", default="delta_gym", help="study name (workers of one sweep share it)")
+    p.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna storage URL (default {DEFAULT_STORAGE})")
+    p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
+    p.add_argument("--total-trials", type=int, default=None, help="stop all workers at this many finished trials")
+    p.add_argument("--env", default="DeltaHaptic-v0")
+    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--timesteps", type=int, default=20_000, help="env steps per trial")
+    p.add_argument("--n-evaluations", type=int, default=4, help="intermediate evaluations per trial (pruning)")
+    p.add_argument("--eval-episodes", type=int, default=2)
+    p.add_argument("--pruner", default="median", choices=PRUNERS)
+    p.add_argument("--seed", type=int, default=0, help="trial n trains with seed SEED + n")
+    p.add_argument("--out", default="runs/sweeps", help="folder of the trials' policies (<out>/<study>/trial_<n>/)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env arguments (YAML values)")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    p.set_defaults(func=cmd_sweep)
+
+
 # --- record --------------------------------------------------------------------------------------
 
 
@@ -360,6 +471,8 @@ def add_record(sub: argparse._SubParsersAction) -> None:
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
+    add_train,
+    add_sweep,
     add_paper,
     add_workspace,
     add_bench_model,

@@ -55,8 +55,9 @@ def _check_env_warnings(env_id: str) -> list[str]:
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            # Rendering is checked below: check_env's render check would open "human" (a GUI).
-            check_env(env.unwrapped, skip_render_check=True)
+            # With its defaults: the render check makes every render mode this instance offers
+            # ("human" only where there is a display).
+            check_env(env.unwrapped)
     finally:
         env.close()
     return [str(w.message) for w in caught]
@@ -101,26 +102,26 @@ def test_gym_make_in_a_fresh_interpreter():
         "env = gym.make('delta_gym:DeltaHaptic-v0')\n"
         "obs, _ = env.reset(seed=0)\n"
         "obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
-        "print('RESULT', obs.shape, env.spec.max_episode_steps)\n"
+        "print('RESULT', obs.shape, env.spec.max_episode_steps, env.unwrapped.max_episode_steps)\n"
     )
     proc = _run_fresh(code)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert f"RESULT (24,) {MAX_EPISODE_STEPS}" in proc.stdout
+    assert f"RESULT (24,) None {MAX_EPISODE_STEPS}" in proc.stdout
 
 
-def test_human_render_mode_without_display_raises_instead_of_exiting():
+def test_human_render_mode_without_display_runs_headless_instead_of_exiting():
     code = (
         "import gymnasium as gym\n"
-        "try:\n"
-        "    gym.make('delta_gym:DeltaHaptic-v0', render_mode='human')\n"
-        "    print('RESULT opened')\n"
-        "except Exception as exc:\n"
-        "    print('RESULT raised', type(exc).__name__)\n"
+        "env = gym.make('delta_gym:DeltaHaptic-v0', render_mode='human')\n"
+        "env.reset(seed=0)\n"
+        "env.step(env.action_space.sample())\n"
+        "print('RESULT', env.render(), env.unwrapped.metadata['render_modes'])\n"
     )
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     proc = _run_fresh(code, env)
     assert proc.returncode == 0, proc.stdout[-500:]
-    assert "RESULT raised DeltaInputError" in proc.stdout
+    assert "RESULT None ['rgb_array', 'human']" in proc.stdout
+    assert "needs a display" in proc.stderr
 
 
 # -- determinism ---------------------------------------------------------------------------------------
@@ -346,7 +347,7 @@ def test_registered_ids():
     assert set(ENV_IDS) == {"DeltaHaptic-v0", "DeltaHapticWall-v0", "DeltaHapticHold-v0", "DeltaHapticRandomized-v0"}
     assert set(ENV_IDS) <= set(delta_gym.ENV_IDS)
     for env_id in ENV_IDS:
-        assert gym.spec(env_id).max_episode_steps == MAX_EPISODE_STEPS
+        assert gym.spec(env_id).max_episode_steps is None  # the env truncates itself (episode_s * control_hz)
 
 
 # -- rendering -------------------------------------------------------------------------------------------
@@ -489,6 +490,24 @@ def test_time_limit_truncates():
                 break
         assert trunc and steps == MAX_EPISODE_STEPS and "failure" not in info
         assert info["time_s"] == pytest.approx(env.unwrapped.episode_s, abs=1e-6)
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize(("control_hz", "episode_s", "steps"), [(50.0, 8.0, 400), (100.0, 8.0, 800), (100.0, 0.5, 50)])
+def test_episode_length_follows_episode_s_and_control_hz(control_hz, episode_s, steps):
+    """D2: no fixed 400-step limit; the episode lasts episode_s at any control rate."""
+    env = _make("DeltaHapticHold-v0", control_hz=control_hz, episode_s=episode_s)
+    try:
+        assert env.unwrapped.max_episode_steps == steps
+        env.reset(seed=0)
+        n = 0
+        trunc = False
+        while not trunc:
+            _, _, term, trunc, info = env.step(np.zeros(3, dtype=np.float32))
+            n += 1
+            assert not term and n <= steps
+        assert n == steps and info["time_s"] == pytest.approx(episode_s, abs=1e-6)
     finally:
         env.close()
 

@@ -29,8 +29,8 @@ from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-import pybullet as pb
 
+from delta_gym.device.bullet import pb
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.device.validation import closure_in_motion, statics_check

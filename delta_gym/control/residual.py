@@ -42,7 +42,7 @@ class ResidualPolicyController:
         comp = compensator or policy.compensator
         sensor = policy.force_sensor
         name = name or f"{comp}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
-        return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, force_sensor=sensor)
+        return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, policy.clip_obs, sensor)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)

@@ -12,9 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 from numpy.typing import ArrayLike
 
+from delta_gym.device.bullet import pb
 from delta_gym.device.description import joint_positions, packaged_description, write_description
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
 from delta_gym.errors import DeltaInputError, SimulationError, as_vec3

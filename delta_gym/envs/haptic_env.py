@@ -43,6 +43,11 @@ from delta_gym.operator.tasks import TASKS, Task
 from delta_gym.operator.world import VirtualWall
 
 
+def _display_available() -> bool:
+    """False on Linux without an X display (PyBullet's GUI would exit the interpreter)."""
+    return not (sys.platform.startswith("linux") and not os.environ.get("DISPLAY"))
+
+
 class DeltaHapticEnv(gym.Env):
     """Residual gravity/transparency compensation on the simulated delta (see the module docstring).
 
@@ -53,7 +58,8 @@ class DeltaHapticEnv(gym.Env):
             control_hz. The compensator and F_des run at physics rate; the residual changes at control
             rate (default 100 Hz: ten times the bandwidth of voluntary arm motion, and 400-step
             episodes an off-policy learner can assign credit over).
-        episode_s: length of the operator motion drawn per episode (the registered time limit).
+        episode_s: length of the operator motion drawn per episode; the env truncates itself after
+            ``max_episode_steps = round(episode_s * control_hz)`` steps (the ids register no fixed limit).
         residual_limit_nm: torque of a full-scale action (N m at each disk).
         force_scale_n, action_penalty, failure_penalty, max_step_cost: the reward (``reward.Reward``).
         randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
@@ -64,7 +70,8 @@ class DeltaHapticEnv(gym.Env):
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
         task_kwargs: keyword arguments of the named task.
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``).
-        render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI).
+        render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
+            display it warns and runs headless, ``render()`` then returning None).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
@@ -104,16 +111,28 @@ class DeltaHapticEnv(gym.Env):
             raise DeltaInputError(f"physics_hz ({physics_hz}) must be a positive multiple of control_hz ({control_hz})")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise DeltaInputError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_mode == "human" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-            # pybullet.connect(GUI) without an X server exits the interpreter: refuse instead.
-            raise DeltaInputError("render_mode='human' needs a display (DISPLAY is unset); use 'rgb_array'")
+        gui = render_mode == "human"
+        if gui and not _display_available():
+            # pybullet.connect(GUI) without an X server exits the interpreter: run headless instead
+            # (so that Gymnasium's check_env, which makes every declared render mode, passes).
+            gym.logger.warn("render_mode='human' needs a display (DISPLAY is unset): running without a window")
+            gui = False
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
+        # This instance's modes: without a display "human" cannot open a window, so it is not offered
+        # (Gymnasium's check_env makes every mode listed here).
+        headless = not _display_available() and render_mode != "human"
+        modes = ["rgb_array"] if headless else self.metadata["render_modes"]
+        self.metadata = {**self.metadata, "render_modes": list(modes), "render_fps": int(round(control_hz))}
         self.params = params
         self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
         self.n_substeps = int(round(ratio))
         self.dt_s = 1.0 / physics_hz
         self.episode_s = float(episode_s)
+        if not (math.isfinite(self.episode_s) and self.episode_s > 0):
+            raise DeltaInputError(f"episode_s must be positive and finite, got {episode_s!r}")
+        #: Control steps per episode, after which ``step`` reports ``truncated=True``.
+        self.max_episode_steps = max(1, int(round(self.episode_s * self.control_hz)))
+        self._elapsed_steps = 0
         self.residual_limit_nm = float(residual_limit_nm)
         self.reward = Reward(float(force_scale_n), float(action_penalty), float(failure_penalty), float(max_step_cost))
         self.randomize = bool(randomize)
@@ -122,7 +141,7 @@ class DeltaHapticEnv(gym.Env):
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.task = task if isinstance(task, Task) else TASKS[task](params, **(task_kwargs or {}))
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
-        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=render_mode == "human", solver=solver)
+        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver)
         self.servo = ServoLoop(
             self.sim,
             make_compensator(compensator, params, calibration),
@@ -170,6 +189,7 @@ class DeltaHapticEnv(gym.Env):
         self.hand.reset(episode.motion, position_m=self.sim.handle_pos_m)
         self._last_action = np.zeros(3)
         self._hand_force = np.zeros(3)
+        self._elapsed_steps = 0
         self.servo.reset(episode.world if self._world_active else None)
         info = {"start_m": episode.start_m.copy(), "task": self.task.name, "compensator": self.compensator_name}
         if self.randomize:
@@ -241,9 +261,11 @@ class DeltaHapticEnv(gym.Env):
         # after this step), as in the observation; the felt force is the last physics step's.
         if failure is not None:
             info["failure"] = failure
+        self._elapsed_steps += 1
+        truncated = not terminated and self._elapsed_steps >= self.max_episode_steps
         if self.render_mode == "human":
             self.render()
-        return obs, float(reward), terminated, False, info
+        return obs, float(reward), terminated, truncated, info
 
     # -- rendering ----------------------------------------------------------------------------------
     def render(self):

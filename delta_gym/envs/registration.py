@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-#: Control steps per episode: 4 s at the default 100 Hz control rate.
+#: Control steps of an episode on the defaults (4 s at 100 Hz). The ids register no fixed limit:
+#: each env truncates itself after round(episode_s * control_hz) steps (``max_episode_steps``).
 MAX_EPISODE_STEPS = 400
 
 ENV_IDS: dict[str, dict] = {
@@ -23,6 +24,5 @@ def register_envs() -> None:
         gym.register(
             id=env_id,
             entry_point="delta_gym.envs.haptic_env:DeltaHapticEnv",
-            max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=kwargs,
         )

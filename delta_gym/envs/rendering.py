@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
 
+from delta_gym.device.bullet import pb
 from delta_gym.device.sim import DeltaSim
 
 #: Where the hand is drawn relative to the point it holds (the end of the handle), m.
