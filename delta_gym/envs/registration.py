@@ -16,13 +16,15 @@ ENV_IDS: dict[str, dict] = {
 }
 
 
+#: Prefix of the ids as ``gym.make`` takes them from a fresh interpreter ("delta_gym:DeltaHaptic-v0").
+PREFIX = "delta_gym:"
+
+
 def register_envs() -> None:
-    """Register every id in ENV_IDS (idempotent)."""
+    """Register every id in ENV_IDS (idempotent), also under ``delta_gym:<id>``: ``gym.make``
+    strips that prefix itself, but tools that look the id up in the registry first
+    (rl-baselines3-zoo's ``--env delta_gym:DeltaHaptic-v0``) need it as a key."""
     for env_id, kwargs in ENV_IDS.items():
-        if env_id in gym.registry:
-            continue
-        gym.register(
-            id=env_id,
-            entry_point="delta_gym.envs.haptic_env:DeltaHapticEnv",
-            kwargs=kwargs,
-        )
+        for key in (env_id, PREFIX + env_id):
+            if key not in gym.registry:
+                gym.register(id=key, entry_point="delta_gym.envs.haptic_env:DeltaHapticEnv", kwargs=dict(kwargs))

@@ -78,7 +78,8 @@ class HapticMetrics(BaseCallback):
     - ``haptic/felt_force_rms_n``: RMS of felt minus desired force over ``n_episodes`` of the
       training env's own task (N);
     - ``haptic/failures``: how many of them failed (left the workspace, simulation blew up);
-    - ``haptic/wall_rms_n``: RMS force error in contact over one virtual-wall episode (N);
+    - ``haptic/wall_rms_n``: RMS force error in contact over one virtual-wall episode of
+      ``wall_episode_s`` (N; NaN if the hand never reached the wall);
     - ``haptic/drift_mmps``: mean speed of the released handle over 1 s from rest (mm/s).
 
     The envs are built from the training env's own arguments (``env_kwargs`` to override).
@@ -92,9 +93,11 @@ class HapticMetrics(BaseCallback):
         drift: bool = True,
         seed_base: int = EVAL_SEED_BASE,
         env_kwargs: dict[str, Any] | None = None,
+        wall_episode_s: float = 4.0,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
+        self.wall_episode_s = float(wall_episode_s)
         self.eval_freq = int(eval_freq)
         self.n_episodes = int(n_episodes)
         self.wall, self.drift = bool(wall), bool(drift)
@@ -110,7 +113,7 @@ class HapticMetrics(BaseCallback):
         if kind not in self._envs:
             base = dict(self.env_kwargs) if self.env_kwargs is not None else _env_kwargs_of(self.training_env)
             if kind == "wall":
-                base.update(task="wall", task_kwargs=None, randomize=False)
+                base.update(task="wall", task_kwargs=None, randomize=False, episode_s=self.wall_episode_s)
             elif kind == "drift":
                 base.update(task="hold", task_kwargs=None, operator=False, episode_s=1.0, randomize=False)
             env = DeltaHapticEnv(**base)

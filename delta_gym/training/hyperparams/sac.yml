@@ -30,8 +30,8 @@ DeltaHaptic-v0: &sac
   use_sde: false
   policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
   env_kwargs: {}
-  env_wrapper: null
-  frame_stack: null
+  env_wrapper: null  # e.g. a gymnasium wrapper's dotted name, or [{name: kwargs}, ...]
+  # frame_stack: 2   # the zoo's observation stacking; not set: the benchmark feeds single observations
   callback:
     - delta_gym.training.callbacks.ResidualZeroInit: {log_std_init: -2.0}
     - delta_gym.training.callbacks.HapticMetrics: {eval_freq: 20000}

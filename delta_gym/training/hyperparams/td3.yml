@@ -17,8 +17,8 @@ DeltaHaptic-v0: &td3
   noise_std: 0.05
   policy_kwargs: {net_arch: [128, 128]}
   env_kwargs: {}
-  env_wrapper: null
-  frame_stack: null
+  env_wrapper: null  # e.g. a gymnasium wrapper's dotted name, or [{name: kwargs}, ...]
+  # frame_stack: 2   # the zoo's observation stacking; not set: the benchmark feeds single observations
   callback:
     - delta_gym.training.callbacks.ResidualZeroInit
     - delta_gym.training.callbacks.HapticMetrics: {eval_freq: 20000}
