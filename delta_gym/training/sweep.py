@@ -13,7 +13,9 @@ best trial's.
 from __future__ import annotations
 
 import math
+import os
 import socket
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -71,7 +73,17 @@ def make_storage(url: str):
             path.parent.mkdir(parents=True, exist_ok=True)
         return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
     if url.startswith(("postgresql", "mysql")):
-        return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
+        # Workers started at once on a fresh database race to create Optuna's tables (PostgreSQL:
+        # "duplicate key value violates unique constraint pg_type_typname_nsp_index"): retry.
+        from sqlalchemy.exc import SQLAlchemyError
+
+        for attempt in range(10):
+            try:
+                return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
+            except SQLAlchemyError:
+                if attempt == 9:
+                    raise
+                time.sleep(0.2 + 0.3 * attempt)
     if url.endswith(".log"):
         return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(url))
     return optuna.storages.RDBStorage(url)
@@ -106,6 +118,8 @@ def objective(trial: Any, cfg: SweepConfig) -> float:
     hp["callback"] = [c for c in _as_list(hp.get("callback")) if "HapticMetrics" not in str(c)]
     seed = cfg.seed_base + trial.number
     trial.set_user_attr("seed", seed)
+    trial.set_user_attr("host", socket.gethostname())
+    trial.set_user_attr("pid", os.getpid())
     setup = build(cfg.env_id, cfg.algo, hp, seed=seed, n_envs=1, timesteps=cfg.timesteps, subproc=False)
     eval_seed = EVAL_SEED_BASE + cfg.seed_base
     eval_env = setup.make_eval_env(cfg.env_id, eval_seed)
@@ -153,7 +167,6 @@ def objective(trial: Any, cfg: SweepConfig) -> float:
         }
         save_policy(setup.model, path, meta, setup.venv if setup.normalize else None)
         trial.set_user_attr("policy_path", str(path.resolve()))
-        trial.set_user_attr("host", socket.gethostname())
         return value
     finally:
         setup.venv.close()
@@ -169,12 +182,13 @@ def run_sweep(
     storage: str = DEFAULT_STORAGE,
     n_trials: int = 10,
     cfg: SweepConfig | None = None,
-    pruner: str = "median",
+    pruner: Any = "median",
     total_trials: int | None = None,
     sampler_seed: int | None = None,
 ) -> Any:
     """Run ``n_trials`` trials of this worker in the study (created if missing, else joined);
-    ``total_trials`` stops every worker once the study holds that many finished trials."""
+    ``total_trials`` stops every worker once the study holds that many finished trials. ``pruner``:
+    a name of ``PRUNERS`` or an Optuna pruner."""
     import optuna
 
     cfg = cfg or SweepConfig()
@@ -187,7 +201,7 @@ def run_sweep(
         direction="maximize",
         load_if_exists=True,
         sampler=optuna.samplers.TPESampler(n_startup_trials=4, seed=sampler_seed),
-        pruner=make_pruner(pruner, cfg.n_evaluations),
+        pruner=make_pruner(pruner, cfg.n_evaluations) if isinstance(pruner, str) else pruner,
     )
     callbacks = []
     if total_trials is not None:
