@@ -26,6 +26,24 @@ def _add_out(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<subcommand>)")
 
 
+def _add_params(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--params",
+        metavar="FILE",
+        default=None,
+        help="device geometry and masses: a JSON/YAML file of DeltaParams fields (e.g. from delta-gym urdf)",
+    )
+
+
+def _params(args: argparse.Namespace):
+    """The DeltaParams of ``--params`` (the paper's device without it)."""
+    from delta_gym.model.config import as_config
+    from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+
+    path = getattr(args, "params", None)
+    return DEFAULT_PARAMS if path is None else as_config(path, DeltaParams, "params")
+
+
 def _write_json(data: dict, json_path: str | None, console) -> None:
     """Write ``data`` to ``json_path`` ('-': stdout), if given."""
     if json_path is None:
@@ -53,7 +71,10 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     res = args.resolution or DEFAULT_JOINT_RESOLUTION
     with rich_progress(not args.no_progress) as progress:
         result = compute_workspace(
-            joint_resolution=res, grid_resolution=args.grid_resolution or max(8, round(1.125 * res)), progress=progress
+            _params(args),
+            joint_resolution=res,
+            grid_resolution=args.grid_resolution or max(8, round(1.125 * res)),
+            progress=progress,
         )
     files = save_workspace_figures(result, out)
     (out / "workspace.json").write_text(json.dumps(result.summary(), indent=2))
@@ -75,6 +96,7 @@ def add_workspace(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--grid-resolution", type=int, default=None, help="Cartesian cells per axis (default 1.125 x res.)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_params(p)
     p.set_defaults(func=cmd_workspace)
 
 
@@ -86,7 +108,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console
     from delta_gym.report.paper import paper_table, write_paper
 
-    torques, files = write_paper(_out_dir(args))
+    torques, files = write_paper(_out_dir(args), _params(args))
     con = console()
     con.print(paper_table(torques))
     for path in files.values():
@@ -97,6 +119,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
 def add_paper(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("paper", help="analytic torques of the paper's Figs. 7-9 (CSV + PNGs)")
     _add_out(p)
+    _add_params(p)
     p.set_defaults(func=cmd_paper)
 
 
@@ -110,7 +133,7 @@ def cmd_bench_model(args: argparse.Namespace) -> int:
     from delta_gym.report.speed import model_speed_table
 
     config = ModelBenchConfig.quick() if args.quick else ModelBenchConfig()
-    results = run_model_benchmark(config)
+    results = run_model_benchmark(config, _params(args))
     con = console()
     con.print(
         model_speed_table(
@@ -125,6 +148,7 @@ def add_bench_model(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench-model", help="benchmark the analytic model (speed and accuracy)")
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run, timings not representative")
+    _add_params(p)
     p.set_defaults(func=cmd_bench_model)
 
 
@@ -146,21 +170,22 @@ URDF_OVERRIDES: tuple[tuple[str, str], ...] = (
 
 
 def cmd_urdf(args: argparse.Namespace) -> int:
-    """Write delta.urdf and delta_closures.json for the default (or overridden) geometry."""
+    """Write delta.urdf, delta_closures.json and delta_params.json (the geometry, which ``--params``
+    of every command and ``gym.make(..., params=...)`` read back) for the default, ``--params`` or
+    overridden geometry."""
     from rich.console import Console
 
-    from delta_gym.device.description import write_description
+    from delta_gym.device.description import write_description, write_params_file
     from delta_gym.errors import DeltaInputError
-    from delta_gym.model.params import DEFAULT_PARAMS
 
     changes = {name: getattr(args, name) for name, _ in URDF_OVERRIDES if getattr(args, name) is not None}
     console = Console()
     try:
-        params = DEFAULT_PARAMS.replace(**changes)
+        params = _params(args).replace(**changes)
     except DeltaInputError as exc:
         Console(stderr=True).print(f"[red]error:[/] {exc}")
         return 2
-    files = write_description(_out_dir(args), params)
+    files = [*write_description(_out_dir(args), params), write_params_file(_out_dir(args), params)]
     if changes:
         console.print("overrides: " + ", ".join(f"{k} = {v:g}" for k, v in changes.items()))
     for path in files:
@@ -173,6 +198,7 @@ def add_urdf(sub: argparse._SubParsersAction) -> None:
     _add_out(p)
     for name, help_text in URDF_OVERRIDES:
         p.add_argument("--" + name.replace("_", "-"), dest=name, type=float, default=None, metavar="X", help=help_text)
+    _add_params(p)
     p.set_defaults(func=cmd_urdf)
 
 
@@ -188,7 +214,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     to_stdout = args.json == "-"
     con = console(stderr=to_stdout)
     with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=to_stdout) as progress:
-        result = run_validation(quick=args.quick, progress=progress)
+        result = run_validation(quick=args.quick, progress=progress, params=_params(args))
     summary = write_validation(result, _out_dir(args))
     con.print(validation_table(summary))
     for path in summary["files"]:
@@ -204,6 +230,7 @@ def add_validate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run (about 10 s)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_params(p)
     p.set_defaults(func=cmd_validate)
 
 
@@ -220,7 +247,7 @@ def cmd_bench_sim(args: argparse.Namespace) -> int:
     config = BenchSimConfig.quick() if args.quick else BenchSimConfig()
     to_stdout = args.json == "-"
     with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=True) as progress:
-        result = run_sim_benchmark(config, progress=progress)
+        result = run_sim_benchmark(config, progress=progress, params=_params(args))
     con = console(stderr=to_stdout, width=None if (sys.stderr if to_stdout else sys.stdout).isatty() else 130)
     title = "delta_gym simulation benchmark" + (" (quick: not representative)" if args.quick else "")
     for table in sim_speed_tables(result, title):
@@ -234,6 +261,7 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run, numbers not representative")
     p.add_argument("--no-progress", action="store_true", help="do not print the sweep's progress")
+    _add_params(p)
     p.set_defaults(func=cmd_bench_sim)
 
 
@@ -243,11 +271,16 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Record static holding data on the simulated device and identify the lumped masses."""
     from delta_gym.device.calibration import calibrate
+    from delta_gym.device.sim import DeltaSim
     from delta_gym.report.calibration import calibration_table
     from delta_gym.report.console import console, rich_progress
 
-    with rich_progress(not args.no_progress) as progress:
-        result = calibrate(n_poses=args.poses, seed=args.seed, progress=progress)
+    sim = DeltaSim(_params(args))
+    try:
+        with rich_progress(not args.no_progress) as progress:
+            result = calibrate(sim, n_poses=args.poses, seed=args.seed, progress=progress)
+    finally:
+        sim.close()
     path = result.write(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json")
     con = console()
     con.print(calibration_table(result))
@@ -263,6 +296,7 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--poses", type=int, default=40, help="number of holding poses")
     p.add_argument("--seed", type=int, default=777)
     p.add_argument("--no-progress", action="store_true")
+    _add_params(p)
     p.set_defaults(func=cmd_calibrate)
 
 
@@ -278,7 +312,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
     out = _out_dir(args)
     with rich_progress(not args.no_progress) as progress:
-        results = run_compensation_benchmark(cfg, policy=args.policy, calibration=args.calibration, progress=progress)
+        results = run_compensation_benchmark(
+            cfg,
+            policy=args.policy,
+            calibration=args.calibration,
+            progress=progress,
+            params=_params(args) if args.params else None,
+        )
     console().print(benchmark_table(results, cfg))
     write_benchmark(results, cfg, out)
     print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark_bars.png, benchmark_timeseries.png")
@@ -288,11 +328,16 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def add_bench(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="compensation-quality benchmark: none, analytic, calibrated, exact, residual")
     _add_out(p)
-    p.add_argument("--policy", default=None, help="residual policy zip (default: the shipped one)")
+    p.add_argument(
+        "--policy",
+        default=None,
+        help="residual policy: a zip or a run folder of delta-gym train or rl_zoo3.train (default: the shipped ones)",
+    )
     p.add_argument("--calibration", default=None, help="calibration JSON (default: the shipped one)")
     p.add_argument("--episodes", type=int, default=4, help="held-out episodes per speed class")
     p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
     p.add_argument("--no-progress", action="store_true")
+    _add_params(p)
     p.set_defaults(func=cmd_bench)
 
 
@@ -305,7 +350,7 @@ def cmd_bench_env(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console
     from delta_gym.report.speed import env_speed_table
 
-    result = run_env_benchmark(steps=args.steps)
+    result = run_env_benchmark(steps=args.steps, params=_params(args) if args.params else None)
     con = console()
     con.print(env_speed_table(result))
     _write_json(result, args.json, con)
@@ -316,6 +361,7 @@ def add_bench_env(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench-env", help="benchmark the Gymnasium envs (steps/s, overhead over the simulation)")
     p.add_argument("--steps", type=int, default=400, help="control steps per repeat")
     p.add_argument("--json", metavar="FILE", default=None)
+    _add_params(p)
     p.set_defaults(func=cmd_bench_env)
 
 
@@ -341,6 +387,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     """Train a residual policy with stable-baselines3 from a zoo-format hyperparameter file."""
     from delta_gym.training.train import train
 
+    overrides = _yaml_overrides(args.set)
+    if args.params:  # a path: JSON-ready in the metadata, read by every env (also subprocess workers)
+        overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "params": str(Path(args.params).resolve())}
     out = train(
         args.env,
         args.algo,
@@ -352,7 +401,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         args.eval_episodes,
         args.checkpoint_freq,
         not args.no_progress,
-        _yaml_overrides(args.set),
+        overrides,
         args.hyperparams,
     )
     print(f"saved to {out} (policy.zip, policy.json, vecnormalize.pkl, best_model.zip; TensorBoard: {out / 'tb'})")
@@ -373,6 +422,7 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint-freq", type=int, default=50_000)
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    _add_params(p)
     p.set_defaults(func=cmd_train)
 
 
@@ -386,6 +436,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from delta_gym.training.sweep import SweepConfig, best_policy_path, run_sweep
 
     env_kwargs = _yaml_overrides(args.env_kwargs)
+    if args.params:
+        env_kwargs["params"] = str(Path(args.params).resolve())
     cfg = SweepConfig(
         env_id=args.env.removeprefix("delta_gym:"),
         algo=args.algo,
@@ -427,6 +479,7 @@ def add_sweep(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="runs/sweeps", help="folder of the trials' policies (<out>/<study>/trial_<n>/)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env arguments (YAML values)")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    _add_params(p)
     p.set_defaults(func=cmd_sweep)
 
 
@@ -434,37 +487,58 @@ def add_sweep(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    """Render one episode (tiny renderer, no display needed) to an animated GIF."""
+    """Film one episode of an env under a controller (the zero residual, or ``--policy``) as a GIF
+    or an mp4 (tiny renderer, no display needed)."""
     import gymnasium as gym
-    import numpy as np
-    from PIL import Image
 
     import delta_gym  # noqa: F401
+    from delta_gym.control import ResidualPolicyController, StaticController
+    from delta_gym.report.video import write_video
 
-    env = gym.make(f"delta_gym:{args.env}", render_mode="rgb_array")
-    env.reset(seed=args.seed)
-    frames = []
-    for k in range(args.steps):
-        _, _, term, trunc, _ = env.step(np.zeros(3, dtype=np.float32))
-        if k % args.every == 0:
-            frames.append(Image.fromarray(env.render()))
-        if term or trunc:
-            break
-    env.close()
+    env_kwargs: dict = {}
+    if args.policy:
+        controller = ResidualPolicyController.load(args.policy)
+        from delta_gym.control.policy_file import load_policy
+
+        meta = load_policy(args.policy).metadata
+        env_kwargs.update({k: v for k, v in (meta.get("env_kwargs") or {}).items() if k not in ("render_mode",)})
+        env_kwargs.update(compensator=controller.compensator, force_sensor=controller.force_sensor)
+    else:
+        controller = StaticController(args.compensator, f"{args.compensator} (zero residual)")
+        env_kwargs["compensator"] = args.compensator
+    if args.params:
+        env_kwargs["params"] = args.params
+    width, height = (int(v) for v in args.size.lower().split("x"))
+    env = gym.make(
+        f"delta_gym:{args.env.removeprefix('delta_gym:')}",
+        render_mode="rgb_array",
+        render_size=(width, height),
+        **env_kwargs,
+    )
+    from delta_gym.report.video import film_episode
+
+    try:
+        frames = film_episode(env.unwrapped, controller, args.seed, args.steps, args.every)
+        fps = env.unwrapped.control_hz / args.every
+    finally:
+        env.close()
     out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(1000 * args.every / 100), loop=0)
-    print(f"wrote {out} ({len(frames)} frames)")
+    write_video(frames, out, fps)
+    print(f"wrote {out} ({len(frames)} frames, {controller.name}, {out.stat().st_size / 1024:.0f} kB)")
     return 0
 
 
 def add_record(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("record", help="record an episode of an env as a GIF")
+    p = sub.add_parser("record", help="film an episode of an env (any policy) as a GIF or an mp4")
     p.add_argument("--env", default="DeltaHapticWall-v0")
-    p.add_argument("--out", default=None, help="GIF path (default out/record/<env>.gif)")
+    p.add_argument("--out", default=None, help="a .gif or .mp4 path (default out/record/<env>.gif)")
+    p.add_argument("--policy", default=None, help="policy zip or run folder (default: the zero residual)")
+    p.add_argument("--compensator", default="analytic", help="static compensator without --policy")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--steps", type=int, default=300, help="control steps")
+    p.add_argument("--steps", type=int, default=None, help="control steps (default: the whole episode)")
     p.add_argument("--every", type=int, default=3, help="keep every n-th frame")
+    p.add_argument("--size", default="320x240", help="frame size WIDTHxHEIGHT in pixels")
+    _add_params(p)
     p.set_defaults(func=cmd_record)
 
 

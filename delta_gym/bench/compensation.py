@@ -27,6 +27,7 @@ import numpy as np
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.model.params import DeltaParams
 from delta_gym.operator.hand import ArmParams
 from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, WallTask
 from delta_gym.progress import ProgressHook, report
@@ -117,8 +118,11 @@ def _free_metrics(rollouts: list[dict]) -> dict[str, float]:
     }
 
 
-def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: str | None = None) -> dict:
-    """All metrics for one controller (see the module docstring)."""
+def evaluate_controller(
+    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+) -> dict:
+    """All metrics for one controller (see the module docstring), on the device of ``params``
+    (default: the paper's)."""
     comp = controller.compensator
     sensor = bool(getattr(controller, "force_sensor", False))
     out: dict = {"controller": controller.name, "compensator": comp, "force_sensor": sensor}
@@ -129,13 +133,20 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         "force_sensor": sensor,
         "residual_law": getattr(controller, "residual_law", None),
     }
+    if params is not None:
+        common["params"] = params
+    task_params = {} if params is None else {"params": params}
     # Static grid on the friction-free device, held by a stiff hand.
     env = DeltaHapticEnv(
-        task=FixedPointTask(WORKSPACE_CENTRE_M), drive=DriveParams().ideal(), arm=STIFF_HAND, episode_s=0.6, **common
+        task=FixedPointTask(WORKSPACE_CENTRE_M, **task_params),
+        drive=DriveParams().ideal(),
+        arm=STIFF_HAND,
+        episode_s=0.6,
+        **common,
     )
     forces, terr = [], []
     for p in grid_points(cfg):
-        env.task = FixedPointTask(p)
+        env.task = FixedPointTask(p, **task_params)
         r = run_episode(env, controller, seed=cfg.seed_base)
         tail = slice(-20, None)
         forces.append(np.linalg.norm(r["felt_force_n"][tail].mean(axis=0)))
@@ -149,7 +160,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     # Free space, slow and fast reaches, nominal device.
     series = None
     for speed in ("slow", "fast"):
-        env = DeltaHapticEnv(task=FreeSpaceTask(speed=speed), episode_s=cfg.episode_s, **common)
+        env = DeltaHapticEnv(task=FreeSpaceTask(speed=speed, **task_params), episode_s=cfg.episode_s, **common)
         rolls = [run_episode(env, controller, cfg.seed_base + k) for k in range(cfg.episodes)]
         env.close()
         for k, v in _free_metrics(rolls).items():
@@ -157,16 +168,18 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         if speed == "fast":
             series = {"time_s": rolls[0]["time_s"].tolist(), "felt_force_n": rolls[0]["felt_force_n"].tolist()}
     # Drift of the released handle from rest.
-    env = DeltaHapticEnv(task=FixedPointTask(WORKSPACE_CENTRE_M), operator=False, episode_s=1.0, **common)
+    env = DeltaHapticEnv(
+        task=FixedPointTask(WORKSPACE_CENTRE_M, **task_params), operator=False, episode_s=1.0, **common
+    )
     drifts = []
     for p in grid_points(cfg)[:: max(1, len(grid_points(cfg)) // cfg.drift_points)][: cfg.drift_points]:
-        env.task = FixedPointTask(p)
+        env.task = FixedPointTask(p, **task_params)
         r = run_episode(env, controller, seed=cfg.seed_base)
         drifts.append(1e3 * np.linalg.norm(r["handle_pos_m"][-1] - p) / max(r["time_s"][-1], 1e-9))
     env.close()
     out["drift_mmps"] = float(np.mean(drifts))
     # Virtual wall.
-    env = DeltaHapticEnv(task=WallTask(), episode_s=cfg.episode_s, **common)
+    env = DeltaHapticEnv(task=WallTask(**task_params), episode_s=cfg.episode_s, **common)
     sq = steps = 0.0
     for k in range(cfg.wall_episodes):
         r = run_episode(env, controller, cfg.seed_base + 500 + k)
@@ -214,13 +227,15 @@ def run_compensation_benchmark(
     policy: str | Path | None = None,
     calibration: str | None = None,
     progress: ProgressHook | None = None,
+    params: DeltaParams | None = None,
 ) -> list[dict]:
-    """Evaluate every default controller (``default_controllers``); one result dict each."""
+    """Evaluate every default controller (``default_controllers``) on the device of ``params``
+    (default: the paper's); one result dict each."""
     cfg = cfg or BenchConfig()
     ctrls = default_controllers(policy)
     results = []
     for k, c in enumerate(ctrls):
         report(progress, f"benchmark: {c.name}", k, len(ctrls))
-        results.append(evaluate_controller(c, cfg, calibration))
+        results.append(evaluate_controller(c, cfg, calibration, params))
     report(progress, "benchmark", len(ctrls), len(ctrls))
     return results

@@ -13,12 +13,13 @@ import time
 import numpy as np
 
 from delta_gym.envs.registration import ENV_IDS
+from delta_gym.model.params import DeltaParams
 
 
-def _time_env(env_id: str, steps: int, repeats: int) -> tuple[float, int, float]:
+def _time_env(env_id: str, steps: int, repeats: int, params: DeltaParams | None = None) -> tuple[float, int, float]:
     import gymnasium as gym
 
-    env = gym.make(f"delta_gym:{env_id}")
+    env = gym.make(f"delta_gym:{env_id}", **({"params": params} if params is not None else {}))
     times, errors = [], []
     for r in range(repeats):
         env.reset(seed=r)
@@ -36,10 +37,10 @@ def _time_env(env_id: str, steps: int, repeats: int) -> tuple[float, int, float]
     return float(np.median(times)), n_sub, float(np.sqrt(np.mean(np.square(errors))))
 
 
-def _time_sim(n: int, repeats: int) -> float:
+def _time_sim(n: int, repeats: int, params: DeltaParams | None = None) -> float:
     from delta_gym.device.sim import DeltaSim
 
-    sim = DeltaSim()
+    sim = DeltaSim() if params is None else DeltaSim(params)
     tau = sim.gravity_torque_truth(np.zeros(3))
     times = []
     for _ in range(repeats):
@@ -52,12 +53,13 @@ def _time_sim(n: int, repeats: int) -> float:
     return float(np.median(times))
 
 
-def run_env_benchmark(steps: int = 400, repeats: int = 5) -> dict:
-    """Median control steps/s of every registered id, and its overhead over ``DeltaSim.step_fast``."""
-    sim_step = _time_sim(steps * 10, repeats)
+def run_env_benchmark(steps: int = 400, repeats: int = 5, params: DeltaParams | None = None) -> dict:
+    """Median control steps/s of every registered id (on ``params``, default the paper's device), and
+    its overhead over ``DeltaSim.step_fast``."""
+    sim_step = _time_sim(steps * 10, repeats, params)
     rows = {}
     for env_id in ENV_IDS:
-        per_step, n_sub, err = _time_env(env_id, steps, repeats)
+        per_step, n_sub, err = _time_env(env_id, steps, repeats, params)
         rows[env_id] = {
             "baseline_force_error_rms_n": err,
             "control_steps_per_s": 1.0 / per_step,

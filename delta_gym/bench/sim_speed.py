@@ -35,6 +35,7 @@ from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.device.validation import closure_in_motion, statics_check
 from delta_gym.errors import SimulationError
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.progress import ProgressHook, report
 
 #: A pose off the symmetric home, so all three joints carry different loads (rad).
@@ -190,13 +191,13 @@ def _breakdown(sim: DeltaSim, tau: np.ndarray, steps: int, full_us: float) -> di
     return out
 
 
-def sweep_row(iterations: int, inner: int, config: BenchSimConfig) -> SweepRow:
+def sweep_row(iterations: int, inner: int, config: BenchSimConfig, params: DeltaParams = DEFAULT_PARAMS) -> SweepRow:
     """Accuracy and speed of one solver setting (friction-free drive, as in validation)."""
     solver = SolverSettings(iterations=iterations, inner_iterations=inner)
     default = SolverSettings()
     is_default = (iterations, inner) == (default.iterations, default.inner_iterations)
     # A loose closure tolerance: cheap settings are measured, not stopped, unless they really blow up.
-    sim = DeltaSim(drive=DriveParams().ideal(), solver=solver, physics_hz=config.physics_hz, closure_tol_m=0.05)
+    sim = DeltaSim(params, DriveParams().ideal(), solver=solver, physics_hz=config.physics_hz, closure_tol_m=0.05)
     note = ""
     c_max = c_med = speed = s_max = s_med = None
     try:
@@ -219,7 +220,9 @@ def sweep_row(iterations: int, inner: int, config: BenchSimConfig) -> SweepRow:
 
 
 def run_sim_benchmark(
-    config: BenchSimConfig = BenchSimConfig(), progress: ProgressHook | None = None
+    config: BenchSimConfig = BenchSimConfig(),
+    progress: ProgressHook | None = None,
+    params: DeltaParams = DEFAULT_PARAMS,
 ) -> BenchSimResult:
     """Every measurement; pins the process to one core while it runs."""
     load = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
@@ -227,11 +230,11 @@ def run_sim_benchmark(
         result = BenchSimResult(asdict(config), cpus, load)
         n, rep, warm = config.steps, config.repeats, config.warmup_steps
 
-        bare = DeltaSim(drive=DriveParams().ideal(), physics_hz=config.physics_hz)
+        bare = DeltaSim(params, DriveParams().ideal(), physics_hz=config.physics_hz)
         rates = {"bare": bare_steps_per_s(bare, n, rep, warm)}
         bare.close()
 
-        sim = DeltaSim(drive=DriveParams(), physics_hz=config.physics_hz)
+        sim = DeltaSim(params, DriveParams(), physics_hz=config.physics_hz)
         tau = sim.gravity_torque_truth(BENCH_POSE_RAD)
 
         def fast_loop(k: int) -> None:
@@ -264,7 +267,7 @@ def run_sim_benchmark(
             sweep.append((d.iterations, d.inner_iterations))
         for k, (it, inner) in enumerate(sweep):
             report(progress, f"solver sweep: iterations {it}, inner {inner}", k, len(sweep))
-            result.sweep.append(sweep_row(it, inner, config))
+            result.sweep.append(sweep_row(it, inner, config, params))
         report(progress, "solver sweep", len(sweep), len(sweep))
     return result
 

@@ -329,6 +329,25 @@ def write_description(out_dir: str | Path, params: DeltaParams = DEFAULT_PARAMS)
     return urdf, clos
 
 
+#: The geometry file ``delta-gym urdf`` writes beside the URDF (``{"params": {DeltaParams fields}}``).
+PARAMS_NAME = "delta_params.json"
+
+
+def params_json(params: DeltaParams = DEFAULT_PARAMS) -> str:
+    """``{"params": {...}}``: every DeltaParams field, the file that ``--params`` reads back."""
+    from delta_gym.model.config import config_dict
+
+    return json.dumps({"params": config_dict(params)}, indent=2) + "\n"
+
+
+def write_params_file(out_dir: str | Path, params: DeltaParams = DEFAULT_PARAMS) -> Path:
+    """Write ``delta_params.json`` for ``params`` into ``out_dir``."""
+    path = Path(out_dir) / PARAMS_NAME
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(params_json(params))
+    return path
+
+
 def packaged_description() -> tuple[Path, list[dict]]:
     """Path of the shipped default URDF and its closures (found with importlib.resources)."""
     pkg = resources.files("delta_gym.urdf")

@@ -18,6 +18,7 @@ from delta_gym.device.bullet import pb
 from delta_gym.device.description import joint_positions, packaged_description, write_description
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
 from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
+from delta_gym.model.config import as_config
 from delta_gym.model.kinematics import fk_components, forward_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
@@ -76,8 +77,9 @@ class DeltaSim:
     ) -> None:
         if not (math.isfinite(physics_hz) and physics_hz > 0):
             raise DeltaInputError(f"physics_hz must be positive, got {physics_hz}")
+        params = as_config(params, DeltaParams, "params")
         self.params = params
-        self.drive = drive if drive is not None else DriveParams()
+        self.drive = as_config(drive, DriveParams, "drive") if drive is not None else DriveParams()
         self.solver = solver if solver is not None else SolverSettings()
         self.dt_s = 1.0 / physics_hz
         self.closure_tol_m = closure_tol_m

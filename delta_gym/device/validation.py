@@ -212,11 +212,14 @@ class ValidationResult:
 
 
 def run_validation(
-    quick: bool = False, solver: SolverSettings | None = None, progress: ProgressHook | None = None
+    quick: bool = False,
+    solver: SolverSettings | None = None,
+    progress: ProgressHook | None = None,
+    params: DeltaParams = DEFAULT_PARAMS,
 ) -> ValidationResult:
     """Closure in motion, statics, the paper's Figs. 7-9 and the workspace gap on the friction-free
-    device (``quick``: small sizes, a smoke run of about 10 s)."""
-    sim = DeltaSim(drive=DriveParams().ideal(), solver=solver)
+    device of ``params`` (``quick``: small sizes, a smoke run of about 10 s)."""
+    sim = DeltaSim(params, drive=DriveParams().ideal(), solver=solver)
     try:
         report(progress, "validate", 0, 4)
         closure = closure_in_motion(sim, duration_s=1.0 if quick else 4.0)
@@ -225,7 +228,7 @@ def run_validation(
         report(progress, "validate", 2, 4)
         paper = paper_comparison(sim, np.linspace(0, 10, 3 if quick else 11))
         report(progress, "validate", 3, 4)
-        gap = workspace_gap(sim, n_sim=5 if quick else 100, n_model=2000 if quick else 20000)
+        gap = workspace_gap(sim, n_sim=5 if quick else 100, n_model=2000 if quick else 20000, params=sim.params)
         report(progress, "validate", 4, 4)
     finally:
         sim.close()

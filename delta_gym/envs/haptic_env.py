@@ -35,6 +35,7 @@ from delta_gym.envs.randomization import randomize_dynamics
 from delta_gym.envs.rendering import EpisodeRenderer
 from delta_gym.envs.reward import Reward, workspace_failure
 from delta_gym.errors import DeltaInputError, SimulationError
+from delta_gym.model.config import as_config, as_kwargs, check_choice
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
@@ -66,9 +67,10 @@ class DeltaHapticEnv(gym.Env):
         force_sensor: add the measured hand force to the observation.
         operator: False releases the handle (no hand force): for drift measurements.
         velocity_cutoff_hz, accel_cutoff_hz: the servo loop's estimators.
-        params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver.
+        params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver;
+            ``params``, ``drive`` and ``arm`` also as a dict of fields or a JSON/YAML file path.
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
-        task_kwargs: keyword arguments of the named task.
+        task_kwargs: keyword arguments of the named task (a dict or a JSON/YAML file path).
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``).
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).
@@ -93,12 +95,12 @@ class DeltaHapticEnv(gym.Env):
         operator: bool = True,
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
-        params: DeltaParams = DEFAULT_PARAMS,
-        drive: DriveParams | None = None,
-        arm: ArmParams = DEFAULT_ARM,
+        params: DeltaParams | dict | str = DEFAULT_PARAMS,
+        drive: DriveParams | dict | str | None = None,
+        arm: ArmParams | dict | str = DEFAULT_ARM,
         solver: SolverSettings | None = None,
         calibration: str | None = None,
-        task_kwargs: dict | None = None,
+        task_kwargs: dict | str | None = None,
         residual_law: ResidualLaw | None = None,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
@@ -118,6 +120,9 @@ class DeltaHapticEnv(gym.Env):
             gym.logger.warn("render_mode='human' needs a display (DISPLAY is unset): running without a window")
             gui = False
         self.render_mode = render_mode
+        params = as_config(params, DeltaParams, "params")
+        drive = as_config(drive, DriveParams, "drive") if drive is not None else None
+        arm = as_config(arm, ArmParams, "arm")
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
         headless = not _display_available() and render_mode != "human"
@@ -139,7 +144,11 @@ class DeltaHapticEnv(gym.Env):
         self.force_sensor = bool(force_sensor)
         self.operator = bool(operator)
         self.nominal_drive = drive if drive is not None else DriveParams()
-        self.task = task if isinstance(task, Task) else TASKS[task](params, **(task_kwargs or {}))
+        if isinstance(task, Task):
+            self.task = task
+        else:
+            task_cls = TASKS[check_choice(task, TASKS, "task")]
+            self.task = task_cls(params, **as_kwargs(task_kwargs, task_cls.__init__, "task_kwargs", ("self", "params")))
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver)
         self.servo = ServoLoop(
