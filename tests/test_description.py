@@ -177,6 +177,11 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "delta_gym/urdf/delta.urdf" in names and "delta_gym/urdf/delta_closures.json" in names
     assert "delta_gym/data/calibration.json" in names
+    assert "delta_gym/urdf/delta_params.json" in names and "delta_gym/py.typed" in names
+    assert "delta_gym/training/hyperparams/sac.yml" in names and "delta_gym/training/hyperparams/td3.yml" in names
+    meta = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("METADATA"))).decode()
+    assert "Classifier: Typing :: Typed" in meta and "Project-URL: Source" in meta
+    assert "Provides-Extra: sweep" in meta and "Provides-Extra: video" in meta
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], **run)
@@ -215,3 +220,34 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
     elsewhere.mkdir()
     out = subprocess.run([str(py), "-c", snippet, str(site)], cwd=elsewhere, **run)
     assert "OK" in out.stdout
+
+    # Training from the wheel, without the source tree: the shipped zoo-format hyperparameters,
+    # a tiny run, the policy loaded back with its normalisation and filmed; stdout stays clean (D9).
+    cli = [str(py), "-m", "delta_gym.cli"]
+    train = cli + ["train", "--timesteps", "120", "--n-envs", "1", "--eval-freq", "60", "--eval-episodes", "1"]
+    train += ["--no-progress", "--out", "run", "--set", "learning_starts=40", "buffer_size=1000", "batch_size=32"]
+    train += ["env_kwargs={episode_s: 0.3}"]
+    try:
+        done = subprocess.run(train, cwd=elsewhere, **(run | {"timeout": 300}))
+    except subprocess.CalledProcessError as exc:
+        pytest.fail(f"delta-gym train from the wheel failed:\n{exc.stdout[-2000:]}\n{exc.stderr[-3000:]}")
+    assert "saved to run" in done.stdout and "pybullet build time" not in done.stdout + done.stderr
+    check = textwrap.dedent(
+        """
+        import sys
+        from pathlib import Path
+        import delta_gym
+        from delta_gym.control import ResidualPolicyController
+        from delta_gym.training import hyperparams_path
+        site = Path(sys.argv[1]).resolve()
+        assert site in hyperparams_path("sac").resolve().parents
+        ctrl = ResidualPolicyController.load("run")
+        assert ctrl.obs_mean is not None and ctrl.obs_mean.shape == (24,)
+        print("LOADED", ctrl.name)
+        """
+    )
+    assert (
+        "LOADED analytic+SAC residual" in subprocess.run([str(py), "-c", check, str(site)], cwd=elsewhere, **run).stdout
+    )
+    rec = subprocess.run(cli + ["record", "--policy", "run", "--steps", "4", "--out", "r.gif"], cwd=elsewhere, **run)
+    assert rec.stdout.startswith("wrote r.gif") and (elsewhere / "r.gif").is_file()

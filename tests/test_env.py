@@ -77,6 +77,31 @@ def test_check_env_gives_no_warnings(env_id):
     assert _check_env_warnings(env_id) == []
 
 
+@pytest.mark.parametrize("env_id", list(ENV_IDS))
+def test_sb3_check_env_passes_with_defaults(env_id):
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = _make(env_id)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sb3_checker.check_env(env.unwrapped)
+        assert [str(w.message) for w in caught] == []
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", list(ENV_IDS))
+def test_prefixed_ids_are_registered_too(env_id):
+    """rl-zoo3 looks --env up in the registry: "delta_gym:<id>" is a key, with the same spec."""
+    prefixed = gym.registry[f"delta_gym:{env_id}"]
+    assert prefixed.entry_point == gym.registry[env_id].entry_point and prefixed.kwargs == gym.registry[env_id].kwargs
+    env = gym.make(f"delta_gym:{env_id}")
+    try:
+        assert env.spec.id == env_id and env.spec.max_episode_steps is None  # gym.make strips the prefix
+    finally:
+        env.close()
+
+
 def test_render_passes_the_passive_checker():
     env = DeltaHapticEnv(render_mode="rgb_array")
     try:
