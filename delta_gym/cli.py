@@ -306,7 +306,7 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
 def cmd_bench(args: argparse.Namespace) -> int:
     """The compensation-quality benchmark over every controller."""
     from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
-    from delta_gym.report.benchmark import benchmark_table, write_benchmark
+    from delta_gym.report.benchmark import benchmark_tables, write_benchmark
     from delta_gym.report.console import console, rich_progress
 
     cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
@@ -319,7 +319,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
             progress=progress,
             params=_params(args) if args.params else None,
         )
-    console().print(benchmark_table(results, cfg))
+    con = console(width=None if sys.stdout.isatty() else 100)
+    for table in benchmark_tables(results, cfg):
+        con.print(table)
     write_benchmark(results, cfg, out)
     print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark_bars.png, benchmark_timeseries.png")
     return 0

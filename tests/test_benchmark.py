@@ -1,5 +1,7 @@
 """Known answers of the benchmark's metrics, and of the calibration fit."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -166,3 +168,76 @@ def test_fit_lumped_masses_rejects_bad_shapes():
             fit_lumped_masses(a, t)
     with pytest.raises(DeltaInputError):
         fit_lumped_masses(alpha[:1], tau[:1])  # one pose: three equations for three unknowns is not enough
+
+
+def _fake_results() -> list[dict]:
+    names = ["none", "analytic", "calibrated", "exact-statics", "calibrated+feedforward"]
+    names += ["analytic+SAC residual", "analytic+TD3 residual", "analytic+SAC residual (force sensor)"]
+    rng = np.random.default_rng(0)
+    out = []
+    for k, name in enumerate(names):
+        row = {key: float(rng.uniform(0.01, 2.0)) * (10 if name == "none" else 1) for key, _ in BENCHMARK_COLUMNS}
+        t = np.linspace(0, 1, 20)
+        row.update(controller=name, series={"time_s": t.tolist(), "felt_force_n": np.outer(t, [1, k, 0]).tolist()})
+        out.append(row)
+    return out
+
+
+def test_tables_fit_100_columns_with_full_names():
+    """D7: on a 100-column terminal no controller name is cut."""
+    from rich.console import Console
+
+    from delta_gym.report.benchmark import benchmark_tables
+
+    results = _fake_results()
+    con = Console(width=100, record=True)
+    for table in benchmark_tables(results, BenchConfig.quick()):
+        con.print(table)
+    text = con.export_text()
+    assert max(len(line) for line in text.splitlines()) <= 100
+    assert "\u2026" not in text
+    for r in results:
+        assert r["controller"] in text
+
+
+def test_plots_share_one_colour_per_controller(tmp_path):
+    """D8: the bars and the time series use the same colour per controller; exact statics is a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.colors
+    import matplotlib.figure
+
+    from delta_gym.report import benchmark as rb
+
+    results = _fake_results()
+    colors = rb.controller_colors([r["controller"] for r in results])
+    assert len(set(colors.values())) == len(colors)  # one colour each
+    assert colors == rb.controller_colors([r["controller"] for r in results])
+    captured = {}
+    real_savefig = matplotlib.figure.Figure.savefig
+
+    def spy(fig, path, *args, **kwargs):
+        captured[Path(path).name] = fig
+        return real_savefig(fig, path, *args, **kwargs)
+
+    matplotlib.figure.Figure.savefig = spy
+    try:
+        rb.plot_benchmark(results, tmp_path)
+    finally:
+        matplotlib.figure.Figure.savefig = real_savefig
+    bars = captured["benchmark_bars.png"]
+    for ax in bars.axes:
+        assert ax.get_ylabel().endswith(")")  # a quantity with its unit
+        assert ax.get_title(loc="right") in ("log scale", "linear scale")
+        assert (ax.get_yscale() == "log") == (ax.get_title(loc="right") == "log scale")
+        dashed = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
+        assert len(dashed) == 1  # the exact-statics bound
+        heights = [p.get_height() for p in ax.patches]
+        assert len(heights) == len(results) - 1  # no exact-statics bar
+        assert max(heights) <= ax.get_ylim()[1] * 1.0001  # the none bar does not run off the panel
+    series = captured["benchmark_timeseries.png"].axes[0]
+    line_colors = {line.get_label().removesuffix(" (oracle)"): line.get_color() for line in series.get_lines()}
+    for name, color in line_colors.items():
+        assert matplotlib.colors.to_hex(color) == matplotlib.colors.to_hex(colors[name])
+    assert (tmp_path / "benchmark_bars.png").is_file()

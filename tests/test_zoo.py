@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import shutil
@@ -14,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
-from delta_gym.bench.compensation import BenchConfig, default_controllers, evaluate_controller
+from delta_gym.bench.compensation import default_controllers
 from delta_gym.control import ResidualPolicyController
 from delta_gym.control.policy_file import PolicyNormalizationWarning, load_policy
 from delta_gym.envs.registration import ENV_IDS
@@ -80,13 +81,17 @@ def test_zoo_train_layout_and_the_loader(zoo_run):
         load_policy(zoo_run / "best_model.zip")
 
 
-def test_bench_scores_the_zoo_policy_with_its_normalisation(zoo_run):
-    ctrls = default_controllers(zoo_run)
-    policy = ctrls[-1]
+def test_bench_scores_the_zoo_policy_with_its_normalisation(zoo_run, tmp_path):
+    """``delta-gym bench --policy <zoo run folder>``: the policy is scored with its VecNormalize."""
+    from delta_gym.cli import main
+
+    policy = default_controllers(zoo_run)[-1]
     assert isinstance(policy, ResidualPolicyController) and policy.obs_mean is not None
-    cfg = BenchConfig(episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=1, episode_s=0.5)
-    result = evaluate_controller(policy, cfg)
-    assert np.isfinite(result["free_slow_rms_n"]) and np.isfinite(result["static_force_mean_n"])
+    assert main(["bench", "--quick", "--no-progress", "--policy", str(zoo_run), "--out", str(tmp_path)]) == 0
+    results = json.loads((tmp_path / "benchmark.json").read_text())["results"]
+    row = results[-1]
+    assert row["controller"] == "analytic+SAC residual"
+    assert np.isfinite(row["free_slow_rms_n"]) and np.isfinite(row["static_force_mean_n"])
 
 
 def test_zoo_enjoy_runs(zoo_run):

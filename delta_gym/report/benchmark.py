@@ -1,4 +1,11 @@
-"""Table, files and figures of the compensation benchmark (``delta-gym bench``)."""
+"""Table, files and figures of the compensation benchmark (``delta-gym bench``).
+
+The figures give every controller one colour (``controller_colors``), the same in the bar panels
+and in the time series; the exact statics (an oracle) are drawn as a dashed line, the bound the
+others are measured against, not as a bar. Each bar panel names its quantity and unit on the y
+axis and says in its title whether its scale is logarithmic or linear; the ``none`` bar, an order
+of magnitude above the others, is cut at the top of the panel and labelled with its value.
+"""
 
 from __future__ import annotations
 
@@ -13,33 +20,88 @@ from rich.table import Table
 from delta_gym.bench.compensation import BenchConfig
 from delta_gym.report.style import use_agg
 
-BENCHMARK_COLUMNS = [
-    ("static_force_mean_n", "static F mean N"),
-    ("static_force_max_n", "static F max N"),
-    ("torque_error_mean_mnm", "torque err mean mNm"),
-    ("free_slow_rms_n", "slow RMS N"),
-    ("free_slow_peak_n", "slow peak N"),
-    ("free_fast_rms_n", "fast RMS N"),
-    ("free_fast_peak_n", "fast peak N"),
-    ("free_fast_apparent_mass_kg", "app. mass kg"),
-    ("drift_mmps", "drift mm/s"),
-    ("wall_rms_n", "wall RMS N"),
+#: (result key, short column label, axis label with unit, logarithmic panel)
+BENCHMARK_METRICS = [
+    ("static_force_mean_n", "static F mean", "static force, mean (N)", True),
+    ("static_force_max_n", "static F max", "static force, max (N)", True),
+    ("torque_error_mean_mnm", "torque err mean", "torque error vs exact gravity, mean (mN m)", True),
+    ("free_slow_rms_n", "slow RMS", "felt force RMS, slow reaches (N)", False),
+    ("free_slow_peak_n", "slow peak", "felt force peak, slow reaches (N)", False),
+    ("free_fast_rms_n", "fast RMS", "felt force RMS, fast reaches (N)", False),
+    ("free_fast_peak_n", "fast peak", "felt force peak, fast reaches (N)", False),
+    ("free_fast_apparent_mass_kg", "app. mass", "apparent mass, fast reaches (kg)", False),
+    ("drift_mmps", "drift", "released-handle drift (mm/s)", True),
+    ("wall_rms_n", "wall RMS", "wall force error RMS (N)", False),
 ]
+#: (result key, column label) of the table, as before (labels with units).
+BENCHMARK_COLUMNS = [
+    (k, f"{short} {axis.rsplit('(', 1)[1].rstrip(')').replace(' ', '')}") for k, short, axis, _ in BENCHMARK_METRICS
+]
+#: The two tables the terminal shows (each fits 100 columns with full controller names).
+TABLE_GROUPS = (
+    (
+        "statics, drift and wall",
+        ["static_force_mean_n", "static_force_max_n", "torque_error_mean_mnm", "drift_mmps", "wall_rms_n"],
+    ),
+    (
+        "free space",
+        ["free_slow_rms_n", "free_slow_peak_n", "free_fast_rms_n", "free_fast_peak_n", "free_fast_apparent_mass_kg"],
+    ),
+)
+#: Fixed colours of the standard controllers; others (residuals) take the next free ones.
+KNOWN_COLORS = {
+    "none": "tab:gray",
+    "analytic": "tab:blue",
+    "calibrated": "tab:orange",
+    "exact-statics": "black",
+    "calibrated+feedforward": "tab:green",
+}
+EXTRA_COLORS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+BOUND = "exact-statics"
+
+
+def controller_colors(names: list[str]) -> dict[str, str]:
+    """One colour per controller name, the same in every figure of a run."""
+    colors, extra = {}, iter(EXTRA_COLORS * 4)
+    for name in names:
+        colors[name] = KNOWN_COLORS.get(name) or next(extra)
+    return colors
+
+
+def _fmt(key: str, value: float) -> str:
+    if not np.isfinite(value):
+        return "n/a"
+    return f"{value:.1f}" if key in ("torque_error_mean_mnm", "drift_mmps") and value >= 10 else f"{value:.3f}"
+
+
+def benchmark_tables(results: list[dict], cfg: BenchConfig) -> list[Table]:
+    """The results as two tables (statics/drift/wall, free space), controller names never cut."""
+    labels = dict(BENCHMARK_COLUMNS)
+    width = max([len("controller"), *(len(r["controller"]) for r in results)])
+    tables = []
+    for title, keys in TABLE_GROUPS:
+        table = Table(
+            title=f"Compensation quality: {title} (held-out seeds from {cfg.seed_base}; {cfg.episodes} per speed)"
+        )
+        table.add_column("controller", no_wrap=True, min_width=width)
+        for key in keys:
+            table.add_column(labels[key], justify="right", max_width=11)
+        for r in results:
+            table.add_row(r["controller"], *[_fmt(k, r[k]) for k in keys])
+        tables.append(table)
+    return tables
 
 
 def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
-    """One row per controller, the columns of BENCHMARK_COLUMNS."""
+    """Every column in one table (wide: for files and wide terminals); see ``benchmark_tables``."""
     table = Table(
         title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
     )
-    table.add_column("controller")
+    table.add_column("controller", no_wrap=True)
     for _, label in BENCHMARK_COLUMNS:
         table.add_column(label, justify="right")
     for r in results:
-        table.add_row(
-            r["controller"],
-            *[f"{r[k]:.3f}" if k != "torque_error_mean_mnm" else f"{r[k]:.1f}" for k, _ in BENCHMARK_COLUMNS],
-        )
+        table.add_row(r["controller"], *[_fmt(k, r[k]) for k, _ in BENCHMARK_COLUMNS])
     return table
 
 
@@ -60,31 +122,73 @@ def write_benchmark(results: list[dict], cfg: BenchConfig, out_dir: str | Path) 
     ]
 
 
+def _bar_panel(ax, results: list[dict], key: str, axis_label: str, log: bool, colors: dict[str, str]) -> None:
+    bars = [r for r in results if r["controller"] != BOUND]
+    bound = next((r[key] for r in results if r["controller"] == BOUND), None)
+    names = [r["controller"] for r in bars]
+    vals = np.array([r[key] for r in bars], dtype=float)
+    others = [v for r, v in zip(bars, vals, strict=True) if r["controller"] != "none" and np.isfinite(v)]
+    x = np.arange(len(bars))
+    top = max(others + ([bound] if bound is not None and np.isfinite(bound) else []), default=1.0)
+    ceiling = top * (3.0 if log else 1.35)
+    shown = np.minimum(np.nan_to_num(vals, nan=0.0), ceiling)
+    ax.bar(x, shown, color=[colors[n] for n in names], width=0.7)
+    for xi, v, s in zip(x, vals, shown, strict=True):
+        if np.isfinite(v) and v > s:  # the none bar: cut at the top, its value written on it
+            y = s / 1.15 if log else 0.97 * s
+            ax.text(
+                xi, y, f"{v:.3g} \u2191", ha="center", va="top", rotation=90, fontsize=7, color="white", weight="bold"
+            )
+    if bound is not None and np.isfinite(bound) and bound > 0:
+        ax.axhline(bound, color=colors.get(BOUND, "black"), ls="--", lw=1.2, label="exact statics (oracle)")
+    ax.set_xticks(x, names, rotation=40, ha="right", fontsize=7)
+    ax.set_ylabel(axis_label, fontsize=8)
+    if log:
+        positive = [v for v in [*others, bound or 0.0] if v and v > 0]
+        ax.set_yscale("log")
+        ax.set_ylim(min(positive, default=1e-3) / 3.0, ceiling)
+        ax.set_title("log scale", fontsize=8, loc="right", color="dimgray")
+    else:
+        ax.set_ylim(0.0, ceiling)
+        ax.set_title("linear scale", fontsize=8, loc="right", color="dimgray")
+    ax.tick_params(axis="y", labelsize=7)
+
+
 def plot_benchmark(results: list[dict], out: Path) -> None:
+    """``benchmark_bars.png`` (one panel per metric) and ``benchmark_timeseries.png``."""
     plt = use_agg()
 
-    names = [r["controller"] for r in results]
-    fig, axes = plt.subplots(2, 5, figsize=(16, 6))
-    for ax, (key, label) in zip(axes.ravel(), BENCHMARK_COLUMNS, strict=True):
-        vals = [r[key] for r in results]
-        ax.bar(range(len(vals)), vals, color=[f"C{i}" for i in range(len(vals))])
-        ax.set_xticks(range(len(vals)), names, rotation=45, ha="right", fontsize=7)
-        ax.set_title(label, fontsize=9)
-        if (key.startswith("free") or key.startswith("static") or key.startswith("wall")) and "mass" not in key:
-            ax.set_yscale("log")
-    fig.tight_layout()
+    colors = controller_colors([r["controller"] for r in results])
+    fig, axes = plt.subplots(2, 5, figsize=(18, 7.5))
+    for ax, (key, _, axis_label, log) in zip(axes.ravel(), BENCHMARK_METRICS, strict=True):
+        _bar_panel(ax, results, key, axis_label, log, colors)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[r["controller"]]) for r in results if r["controller"] != BOUND]
+    labels = [r["controller"] for r in results if r["controller"] != BOUND]
+    handles.append(plt.Line2D([0], [0], color=colors.get(BOUND, "black"), ls="--"))
+    labels.append("exact statics (oracle): dashed line")
+    fig.legend(handles, labels, loc="upper center", ncol=min(5, len(labels)), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(out / "benchmark_bars.png", dpi=100)
     plt.close(fig)
-    fig, ax = plt.subplots(figsize=(9, 3.5))
+
+    fig, ax = plt.subplots(figsize=(9, 3.8))
     for r in results:
         s = r["series"]
         if s and r["controller"] != "none":
             f = np.linalg.norm(np.asarray(s["felt_force_n"]), axis=1)
-            ax.plot(s["time_s"], f, label=r["controller"], lw=1)
+            bound = r["controller"] == BOUND
+            ax.plot(
+                s["time_s"],
+                f,
+                label=r["controller"] + (" (oracle)" if bound else ""),
+                color=colors[r["controller"]],
+                lw=1.2 if bound else 1.0,
+                ls="--" if bound else "-",
+            )
     ax.set_xlabel("time (s)")
     ax.set_ylabel("|felt force| (N)")
-    ax.set_title("Felt force during one held-out fast reaching motion")
-    ax.legend(fontsize=8)
+    ax.set_title("Felt force during one held-out fast reaching motion (none, off scale, not shown)")
+    ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
     fig.savefig(out / "benchmark_timeseries.png", dpi=100)
     plt.close(fig)
