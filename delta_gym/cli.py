@@ -428,6 +428,25 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_train)
 
 
+# --- hyperparams ---------------------------------------------------------------------------------
+
+
+def cmd_hyperparams(args: argparse.Namespace) -> int:
+    """Print the shipped zoo-format hyperparameter file (or its path, for ``rl_zoo3 ... -conf``)."""
+    from delta_gym.training.hyperparams_file import hyperparams_path
+
+    path = hyperparams_path(args.algo)
+    print(path if args.path else path.read_text(), end="\n" if args.path else "")
+    return 0
+
+
+def add_hyperparams(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hyperparams", help="the shipped rl-zoo3-format hyperparameters (--path: the file's path)")
+    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--path", action="store_true", help="print the file's path instead of its contents")
+    p.set_defaults(func=cmd_hyperparams)
+
+
 # --- sweep ---------------------------------------------------------------------------------------
 
 
@@ -549,6 +568,7 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
     add_train,
     add_sweep,
+    add_hyperparams,
     add_paper,
     add_workspace,
     add_bench_model,
