@@ -514,8 +514,12 @@ def cmd_record(args: argparse.Namespace) -> int:
 
     import delta_gym  # noqa: F401
     from delta_gym.control import ResidualPolicyController, StaticController
-    from delta_gym.report.video import write_video
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.report.video import VIDEO_SUFFIXES, write_video
 
+    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
+    if out.suffix.lower() not in VIDEO_SUFFIXES:
+        raise DeltaInputError(f"--out must end in {' or '.join(VIDEO_SUFFIXES)}, got {out.name}")
     env_kwargs: dict = {}
     if args.policy:
         controller = ResidualPolicyController.load(args.policy)
@@ -543,7 +547,6 @@ def cmd_record(args: argparse.Namespace) -> int:
         fps = env.unwrapped.control_hz / args.every
     finally:
         env.close()
-    out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
     write_video(frames, out, fps)
     print(f"wrote {out} ({len(frames)} frames, {controller.name}, {out.stat().st_size / 1024:.0f} kB)")
     return 0

@@ -40,12 +40,13 @@ def zoo_run(tmp_path_factory) -> Path:
     """``python -m rl_zoo3.train --algo sac --env delta_gym:DeltaHaptic-v0 ... -conf <shipped sac.yml>``."""
     root = tmp_path_factory.mktemp("zoo")
     conf = str(hyperparams_path("sac"))
-    _zoo(
+    proc = _zoo(
         ["rl_zoo3.train", "--algo", "sac", "--env", "delta_gym:DeltaHaptic-v0", "--gym-packages", "delta_gym"]
         + ["-conf", conf, "-n", "300", "--eval-freq", "150", "--eval-episodes", "1", "-f", str(root / "logs")]
         + TINY,
         root,
     )
+    assert "ResidualZeroInit: actor mean layer zeroed" in proc.stdout  # the zoo ran the shipped callback
     return root / "logs" / "sac" / "DeltaHaptic-v0_1"
 
 
@@ -115,6 +116,7 @@ def test_zoo_optimize_runs_and_the_callbacks_apply(tmp_path):
         tmp_path,
     )
     assert "Best trial" in proc.stdout or "Best is trial 0" in proc.stdout + proc.stderr
+    assert "ResidualZeroInit: actor mean layer zeroed" in proc.stdout  # also in every Optuna trial
     assert list((tmp_path / "logs" / "td3").glob("report_DeltaHapticHold-v0_1-trials-120-*"))
 
 

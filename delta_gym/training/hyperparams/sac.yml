@@ -33,7 +33,7 @@ DeltaHaptic-v0: &sac
   env_wrapper: null  # e.g. a gymnasium wrapper's dotted name, or [{name: kwargs}, ...]
   # frame_stack: 2   # the zoo's observation stacking; not set: the benchmark feeds single observations
   callback:
-    - delta_gym.training.callbacks.ResidualZeroInit: {log_std_init: -2.0}
+    - delta_gym.training.callbacks.ResidualZeroInit: {log_std_init: -2.0, verbose: 1}
     - delta_gym.training.callbacks.HapticMetrics: {eval_freq: 20000}
 DeltaHapticWall-v0: *sac
 DeltaHapticHold-v0: *sac

@@ -20,7 +20,7 @@ DeltaHaptic-v0: &td3
   env_wrapper: null  # e.g. a gymnasium wrapper's dotted name, or [{name: kwargs}, ...]
   # frame_stack: 2   # the zoo's observation stacking; not set: the benchmark feeds single observations
   callback:
-    - delta_gym.training.callbacks.ResidualZeroInit
+    - delta_gym.training.callbacks.ResidualZeroInit: {verbose: 1}
     - delta_gym.training.callbacks.HapticMetrics: {eval_freq: 20000}
 DeltaHapticWall-v0: *td3
 DeltaHapticHold-v0: *td3
