@@ -180,11 +180,12 @@ def _resolve(path: Path) -> Path:
     raise DeltaInputError(f"no policy zip in the folder {path}")
 
 
-def load_policy(path: str | Path, require_normalization: bool | None = None) -> PolicyFile:
+def load_policy(path: str | Path, require_normalization: bool = False) -> PolicyFile:
     """Read a policy written by ``save_policy`` (``delta-gym train``) or by rl-baselines3-zoo.
 
-    ``require_normalization``: True refuses any policy without statistics, False accepts one with a
-    warning, None (default) refuses only where the metadata says there should be statistics."""
+    ``require_normalization``: True refuses any policy without statistics; otherwise (default) a
+    policy is refused only where its metadata says there should be statistics, and one without
+    statistics or metadata loads with a ``PolicyNormalizationWarning``."""
     path = _resolve(Path(path))
     if not path.is_file():
         raise DeltaInputError(f"policy file {path} does not exist")
@@ -213,7 +214,7 @@ def load_policy(path: str | Path, require_normalization: bool | None = None) -> 
                 f"{path} was trained on normalised observations but its statistics are missing "
                 f"(looked for {', '.join(str(p) for p in candidates)}); copy its vecnormalize.pkl beside it"
             )
-        if expected is None and require_normalization is None:
+        if expected is None:  # nothing says whether it was normalised: load it, loudly
             warnings.warn(
                 f"{path}: no VecNormalize statistics and no metadata found: the policy will see raw, "
                 "un-normalised observations. If it was trained with normalisation, put its "
