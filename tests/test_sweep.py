@@ -54,8 +54,17 @@ def postgres_url():
 
 
 def test_two_workers_share_one_postgres_study(postgres_url, tmp_path):
+    _two_workers(postgres_url, tmp_path)
+
+
+def test_two_workers_share_one_sqlite_file(tmp_path):
+    """One machine: two processes on a fresh SQLite file (the schema-creation race is retried)."""
+    _two_workers(f"sqlite:///{tmp_path / 'sweep.db'}", tmp_path)
+
+
+def _two_workers(storage: str, tmp_path: Path) -> None:
     study = f"two_workers_{uuid.uuid4().hex[:8]}"
-    cmd = [sys.executable, "-m", "delta_gym.cli", "sweep", "--study", study, "--storage", postgres_url]
+    cmd = [sys.executable, "-m", "delta_gym.cli", "sweep", "--study", study, "--storage", storage]
     cmd += ["--n-trials", "2", "--pruner", "median", "--out", str(tmp_path / "runs"), *TINY]
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     t0 = time.perf_counter()
@@ -68,7 +77,7 @@ def test_two_workers_share_one_postgres_study(postgres_url, tmp_path):
         assert w.returncode == 0, out[-2000:] + err[-3000:]
     print(f"two workers, 4 trials: {time.perf_counter() - t0:.1f} s")
 
-    loaded = optuna.load_study(study_name=study, storage=postgres_url)
+    loaded = optuna.load_study(study_name=study, storage=storage)
     trials = loaded.get_trials(deepcopy=False)
     numbers = [t.number for t in trials]
     assert len(trials) == 4 and sorted(numbers) == [0, 1, 2, 3]  # no collision

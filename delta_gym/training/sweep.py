@@ -63,30 +63,32 @@ def sample_hyperparams(trial: Any, algo: str) -> dict[str, Any]:
 
 
 def make_storage(url: str):
-    """An Optuna storage for ``url``; a SQLite file's folder is created, and the SQLite storage
-    waits for locks (several local workers) instead of failing."""
+    """An Optuna storage for ``url``: a SQLite file (its folder is created; workers wait for its
+    lock instead of failing), a PostgreSQL/MySQL URL (with heartbeats, so that a dead worker's
+    trial is failed), or a ``.log`` journal file. Workers started at once on a fresh database race
+    to create Optuna's tables (PostgreSQL: a duplicate ``pg_type`` key; SQLite: a duplicate
+    ``alembic_version``): the losers retry."""
     import optuna
+    from sqlalchemy.exc import SQLAlchemyError
 
+    if url.endswith(".log") and "://" not in url:
+        return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(url))
+    kwargs: dict[str, Any] = {}
     if url.startswith("sqlite:///"):
         path = Path(url.removeprefix("sqlite:///"))
         if str(path) not in ("", ":memory:"):
             path.parent.mkdir(parents=True, exist_ok=True)
-        return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
-    if url.startswith(("postgresql", "mysql")):
-        # Workers started at once on a fresh database race to create Optuna's tables (PostgreSQL:
-        # "duplicate key value violates unique constraint pg_type_typname_nsp_index"): retry.
-        from sqlalchemy.exc import SQLAlchemyError
-
-        for attempt in range(10):
-            try:
-                return optuna.storages.RDBStorage(url, heartbeat_interval=60, grace_period=180)
-            except SQLAlchemyError:
-                if attempt == 9:
-                    raise
-                time.sleep(0.2 + 0.3 * attempt)
-    if url.endswith(".log"):
-        return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(url))
-    return optuna.storages.RDBStorage(url)
+        kwargs["engine_kwargs"] = {"connect_args": {"timeout": 60}}
+    elif url.startswith(("postgresql", "mysql")):
+        kwargs.update(heartbeat_interval=60, grace_period=180)
+    for attempt in range(10):
+        try:
+            return optuna.storages.RDBStorage(url, **kwargs)
+        except SQLAlchemyError:
+            if attempt == 9:
+                raise
+            time.sleep(0.2 + 0.3 * attempt)
+    raise AssertionError("unreachable")
 
 
 def make_pruner(name: str, n_evaluations: int):
