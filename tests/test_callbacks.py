@@ -63,3 +63,22 @@ def test_zero_init_leaves_a_trained_model_alone():
         assert not cb.applied
     finally:
         setup.venv.close()
+
+
+def test_haptic_metrics_reach_tensorboard(tmp_path):
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    hp = load_hyperparams("sac", "DeltaHaptic-v0")
+    hp.update(SMALL)
+    hp["callback"] = [{"delta_gym.training.callbacks.HapticMetrics": {"eval_freq": 20, "n_episodes": 1, "wall": False}}]
+    setup = build("DeltaHaptic-v0", "sac", hp, seed=0, n_envs=1, timesteps=40, tensorboard_log=str(tmp_path))
+    try:
+        setup.model.learn(40, callback=setup.callbacks, tb_log_name="sac")
+    finally:
+        setup.venv.close()
+    (run,) = list(tmp_path.iterdir())
+    events = EventAccumulator(str(run))
+    events.Reload()
+    assert {"haptic/felt_force_rms_n", "haptic/failures", "haptic/drift_mmps"} <= set(events.Tags()["scalars"])
+    assert [e.step for e in events.Scalars("haptic/felt_force_rms_n")] == [20, 40]
