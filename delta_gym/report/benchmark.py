@@ -76,10 +76,17 @@ def _fmt(key: str, value: float) -> str:
 
 def benchmark_tables(results: list[dict], cfg: BenchConfig) -> list[Table]:
     """The results as two tables (statics/drift/wall, free space), controller names never cut."""
-    labels = dict(BENCHMARK_COLUMNS)
+    extra, zcols = extended_columns(results), zwidth_columns(results)
+    labels = dict(BENCHMARK_COLUMNS + extra + zcols)
     width = max([len("controller"), *(len(r["controller"]) for r in results)])
+    groups = list(TABLE_GROUPS)
+    for k in range(0, len(extra), 5):  # the extended world, five columns a table
+        groups.append(("extended world", [key for key, _ in extra[k : k + 5]]))
+    for k in range(0, len(zcols), 5):
+        groups.append(("Z-width, largest passive wall stiffness", [key for key, _ in zcols[k : k + 5]]))
+    ztypes = {key for key, _ in zcols}
     tables = []
-    for title, keys in TABLE_GROUPS:
+    for title, keys in groups:
         table = Table(
             title=f"Compensation quality: {title} (held-out seeds from {cfg.seed_base}; {cfg.episodes} per speed)"
         )
@@ -87,21 +94,45 @@ def benchmark_tables(results: list[dict], cfg: BenchConfig) -> list[Table]:
         for key in keys:
             table.add_column(labels[key], justify="right", max_width=11)
         for r in results:
-            table.add_row(r["controller"], *[_fmt(k, r[k]) for k in keys])
+            table.add_row(r["controller"], *[f"{r[k]:,.0f}" if k in ztypes else _fmt(k, r[k]) for k in keys])
         tables.append(table)
     return tables
 
 
+#: Columns of the extended world (``BenchConfig.extended``), shown when the results carry them.
+EXTENDED_COLUMNS = [
+    ("free_flick_rms_n", "flick RMS N"),
+    ("free_long_rms_n", "long RMS N"),
+    ("wall_front_rms_n", "front wall N"),
+    ("wall_tilted_rms_n", "tilted wall N"),
+    ("wall_stiff_rms_n", "stiff wall N"),
+    ("letgo_drift_mmps", "let-go mm/s"),
+]
+
+
+def zwidth_columns(results: list[dict]) -> list[tuple[str, str]]:
+    """The Z-width columns the results carry (one per wall damping), as (key, label)."""
+    keys = [k for k in results[0] if k.startswith("zwidth_b")] if results else []
+    return [(k, f"Z-width b={k[len('zwidth_b') : -len('_npm')]} N/m") for k in keys]
+
+
+def extended_columns(results: list[dict]) -> list[tuple[str, str]]:
+    return [(k, label) for k, label in EXTENDED_COLUMNS if results and k in results[0]]
+
+
 def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
-    """Every column in one table (wide: for files and wide terminals); see ``benchmark_tables``."""
+    """Every column in one table (wide: for files and wide terminals; ``benchmark_tables`` splits it
+    into tables of 100 columns): BENCHMARK_COLUMNS, the extended world's and the Z-width ones."""
     table = Table(
         title=f"Compensation quality (held-out seeds from {cfg.seed_base}; {cfg.episodes} episodes per speed)"
     )
     table.add_column("controller", no_wrap=True)
-    for _, label in BENCHMARK_COLUMNS:
+    cols, zcols = BENCHMARK_COLUMNS + extended_columns(results), zwidth_columns(results)
+    for _, label in cols + zcols:
         table.add_column(label, justify="right")
     for r in results:
-        table.add_row(r["controller"], *[_fmt(k, r[k]) for k, _ in BENCHMARK_COLUMNS])
+        cells = [_fmt(k, r[k]) for k, _ in cols]
+        table.add_row(r["controller"], *cells, *(f"{r[k]:,.0f}" for k, _ in zcols))
     return table
 
 

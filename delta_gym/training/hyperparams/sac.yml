@@ -38,7 +38,9 @@ DeltaHaptic-v0: &sac
 DeltaHapticWall-v0: *sac
 DeltaHapticHold-v0: *sac
 DeltaHapticRandomized-v0: *sac
+DeltaHapticMix-v0: *sac
 delta_gym:DeltaHaptic-v0: *sac
 delta_gym:DeltaHapticWall-v0: *sac
 delta_gym:DeltaHapticHold-v0: *sac
 delta_gym:DeltaHapticRandomized-v0: *sac
+delta_gym:DeltaHapticMix-v0: *sac

@@ -25,7 +25,9 @@ DeltaHaptic-v0: &td3
 DeltaHapticWall-v0: *td3
 DeltaHapticHold-v0: *td3
 DeltaHapticRandomized-v0: *td3
+DeltaHapticMix-v0: *td3
 delta_gym:DeltaHaptic-v0: *td3
 delta_gym:DeltaHapticWall-v0: *td3
 delta_gym:DeltaHapticHold-v0: *td3
 delta_gym:DeltaHapticRandomized-v0: *td3
+delta_gym:DeltaHapticMix-v0: *td3
