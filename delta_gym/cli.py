@@ -346,6 +346,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             calibration=args.calibration,
             progress=progress,
             params=_params(args) if args.params else None,
+            policy_only=args.policy_only,
         )
     con = console(width=None if sys.stdout.isatty() else 100)
     for table in benchmark_tables(results, cfg):
@@ -366,6 +367,7 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--calibration", default=None, help="calibration JSON (default: the shipped one)")
     p.add_argument("--episodes", type=int, default=4, help="held-out episodes per speed class")
     p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
+    p.add_argument("--policy-only", action="store_true", help="score only the residual policies, no baselines")
     p.add_argument("--no-progress", action="store_true")
     _add_params(p)
     p.set_defaults(func=cmd_bench)

@@ -251,6 +251,6 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
     )
     rec = subprocess.run(cli + ["record", "--policy", "run", "--steps", "4", "--out", "r.gif"], cwd=elsewhere, **run)
     assert rec.stdout.startswith("wrote r.gif") and (elsewhere / "r.gif").is_file()
-    bench = cli + ["bench", "--quick", "--no-progress", "--policy", "run", "--out", "bench"]
+    bench = cli + ["bench", "--quick", "--no-progress", "--policy", "run", "--policy-only", "--out", "bench"]
     scored = subprocess.run(bench, cwd=elsewhere, **(run | {"timeout": 600}))
     assert "analytic+SAC residual" in scored.stdout and (elsewhere / "bench" / "benchmark.json").is_file()

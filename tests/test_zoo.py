@@ -88,9 +88,10 @@ def test_bench_scores_the_zoo_policy_with_its_normalisation(zoo_run, tmp_path):
 
     policy = default_controllers(zoo_run)[-1]
     assert isinstance(policy, ResidualPolicyController) and policy.obs_mean is not None
-    assert main(["bench", "--quick", "--no-progress", "--policy", str(zoo_run), "--out", str(tmp_path)]) == 0
+    args = ["bench", "--quick", "--no-progress", "--policy", str(zoo_run), "--policy-only", "--out", str(tmp_path)]
+    assert main(args) == 0
     results = json.loads((tmp_path / "benchmark.json").read_text())["results"]
-    row = results[-1]
+    (row,) = results
     assert row["controller"] == "analytic+SAC residual"
     assert np.isfinite(row["free_slow_rms_n"]) and np.isfinite(row["static_force_mean_n"])
 

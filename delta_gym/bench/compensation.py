@@ -34,6 +34,7 @@ from delta_gym.control import Controller, FeedforwardController, ResidualPolicyC
 from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.errors import DeltaInputError
 from delta_gym.model.params import DeltaParams
 from delta_gym.operator.hand import ArmParams
 from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, MixTask, WallTask
@@ -252,21 +253,27 @@ def _letgo_drift_mmps(controller: Controller, cfg: BenchConfig, common: dict) ->
     return float(np.mean(speeds))
 
 
-def default_controllers(policy: str | Path | None = None) -> list[Controller]:
+def default_controllers(policy: str | Path | None = None, policy_only: bool = False) -> list[Controller]:
     """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
     inertia feed-forward at the control rate), calibrated+identified dynamics (the identified inertia
-    and friction fed forward at 1 kHz) and the given policy or every shipped one."""
-    ctrls: list[Controller] = [
-        StaticController(c, name)
-        for c, name in (
-            ("none", "none"),
-            ("analytic", "analytic"),
-            ("calibrated", "calibrated"),
-            ("exact", "exact-statics"),
-        )
-    ]
-    ctrls.append(FeedforwardController("calibrated"))
-    ctrls.append(IdentifiedDynamicsController("calibrated"))
+    and friction fed forward at 1 kHz) and the given policy or every shipped one (``policy_only``:
+    the policies alone)."""
+    ctrls: list[Controller] = (
+        []
+        if policy_only
+        else [
+            StaticController(c, name)
+            for c, name in (
+                ("none", "none"),
+                ("analytic", "analytic"),
+                ("calibrated", "calibrated"),
+                ("exact", "exact-statics"),
+            )
+        ]
+    )
+    if not policy_only:
+        ctrls.append(FeedforwardController("calibrated"))
+        ctrls.append(IdentifiedDynamicsController("calibrated"))
     for path in [Path(policy)] if policy else shipped_policies():
         try:
             ctrls.append(ResidualPolicyController.load(path))
@@ -291,11 +298,14 @@ def run_compensation_benchmark(
     calibration: str | None = None,
     progress: ProgressHook | None = None,
     params: DeltaParams | None = None,
+    policy_only: bool = False,
 ) -> list[dict]:
-    """Evaluate every default controller (``default_controllers``) on the device of ``params``
-    (default: the paper's); one result dict each."""
+    """Evaluate every default controller (``default_controllers``; ``policy_only``: the residual
+    policies alone) on the device of ``params`` (default: the paper's); one result dict each."""
     cfg = cfg or BenchConfig()
-    ctrls = default_controllers(policy)
+    ctrls = default_controllers(policy, policy_only)
+    if not ctrls:
+        raise DeltaInputError("no controller to benchmark: no --policy given and no shipped policy could be loaded")
     results = []
     for k, c in enumerate(ctrls):
         report(progress, f"benchmark: {c.name}", k, len(ctrls))
