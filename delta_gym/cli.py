@@ -500,7 +500,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         env_kwargs=env_kwargs or None,
         overrides=_yaml_overrides(args.set) or None,
     )
-    study = run_sweep(args.study, args.storage, args.n_trials, cfg, args.pruner, args.total_trials)
+
+    def report_trial(study, trial) -> None:  # one line per finished trial of this worker
+        value = "" if trial.value is None else f", value {trial.value:.3f}"
+        seconds = trial.duration.total_seconds() if trial.duration else float("nan")
+        steps = len(trial.intermediate_values)
+        print(
+            f"trial {trial.number}: {trial.state.name.lower()}{value}, {steps} evaluations, {seconds:.1f} s", flush=True
+        )
+
+    study = run_sweep(
+        args.study, args.storage, args.n_trials, cfg, args.pruner, args.total_trials, callbacks=[report_trial]
+    )
     states = [t.state for t in study.trials]
     done = sum(s == optuna.trial.TrialState.COMPLETE for s in states)
     pruned = sum(s == optuna.trial.TrialState.PRUNED for s in states)

@@ -75,6 +75,7 @@ def _two_workers(storage: str, tmp_path: Path) -> None:
     outputs = [w.communicate(timeout=300) for w in workers]
     for w, (out, err) in zip(workers, outputs, strict=True):
         assert w.returncode == 0, out[-2000:] + err[-3000:]
+        assert out.count("trial ") >= 2 and "best policy:" in out  # a line per trial, then the best
     print(f"two workers, 4 trials: {time.perf_counter() - t0:.1f} s")
 
     loaded = optuna.load_study(study_name=study, storage=storage)

@@ -187,10 +187,12 @@ def run_sweep(
     pruner: Any = "median",
     total_trials: int | None = None,
     sampler_seed: int | None = None,
+    callbacks: list | None = None,
 ) -> Any:
     """Run ``n_trials`` trials of this worker in the study (created if missing, else joined);
     ``total_trials`` stops every worker once the study holds that many finished trials. ``pruner``:
-    a name of ``PRUNERS`` or an Optuna pruner."""
+    a name of ``PRUNERS`` or an Optuna pruner; ``callbacks``: Optuna's ``(study, trial)`` callbacks,
+    called after each trial of this worker."""
     import optuna
 
     cfg = cfg or SweepConfig()
@@ -205,7 +207,7 @@ def run_sweep(
         sampler=optuna.samplers.TPESampler(n_startup_trials=4, seed=sampler_seed),
         pruner=make_pruner(pruner, cfg.n_evaluations) if isinstance(pruner, str) else pruner,
     )
-    callbacks = []
+    callbacks = list(callbacks or [])
     if total_trials is not None:
         states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
         callbacks.append(optuna.study.MaxTrialsCallback(total_trials, states=states))
