@@ -49,6 +49,24 @@ def _add_out(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", default=None, help="output directory (default: out/<subcommand>)")
 
 
+def _add_params(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--params",
+        metavar="FILE",
+        default=None,
+        help="device geometry and masses: a JSON/YAML file of DeltaParams fields (e.g. from delta-gym urdf)",
+    )
+
+
+def _params(args: argparse.Namespace):
+    """The DeltaParams of ``--params`` (the paper's device without it)."""
+    from delta_gym.model.config import as_config
+    from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+
+    path = getattr(args, "params", None)
+    return DEFAULT_PARAMS if path is None else as_config(path, DeltaParams, "params")
+
+
 def _write_json(data: dict, json_path: str | None, console) -> None:
     """Write ``data`` to ``json_path`` ('-': stdout), if given."""
     if json_path is None:
@@ -76,7 +94,7 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     res = args.resolution if args.resolution is not None else DEFAULT_JOINT_RESOLUTION
     grid = args.grid_resolution if args.grid_resolution is not None else max(8, round(1.125 * res))
     with rich_progress(not args.no_progress) as progress:
-        result = compute_workspace(joint_resolution=res, grid_resolution=grid, progress=progress)
+        result = compute_workspace(_params(args), joint_resolution=res, grid_resolution=grid, progress=progress)
     files = save_workspace_figures(result, out)
     (out / "workspace.json").write_text(json.dumps(result.summary(), indent=2))
     con = console()
@@ -99,6 +117,7 @@ def add_workspace(sub: argparse._SubParsersAction) -> None:
         "--grid-resolution", type=int_at_least(4), default=None, help="Cartesian cells per axis (default 1.125 x res.)"
     )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_params(p)
     p.set_defaults(func=cmd_workspace)
 
 
@@ -111,7 +130,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console
     from delta_gym.report.paper import paper_table, write_paper
 
-    torques, files = write_paper(out)
+    torques, files = write_paper(out, _params(args))
     con = console()
     con.print(paper_table(torques))
     for path in files.values():
@@ -122,6 +141,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
 def add_paper(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("paper", help="analytic torques of the paper's Figs. 7-9 (CSV + PNGs)")
     _add_out(p)
+    _add_params(p)
     p.set_defaults(func=cmd_paper)
 
 
@@ -136,7 +156,7 @@ def cmd_bench_model(args: argparse.Namespace) -> int:
     from delta_gym.report.speed import model_speed_table
 
     config = ModelBenchConfig.quick() if args.quick else ModelBenchConfig()
-    results = run_model_benchmark(config)
+    results = run_model_benchmark(config, _params(args))
     con = console()
     con.print(
         model_speed_table(
@@ -151,6 +171,7 @@ def add_bench_model(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench-model", help="benchmark the analytic model (speed and accuracy)")
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run, timings not representative")
+    _add_params(p)
     p.set_defaults(func=cmd_bench_model)
 
 
@@ -172,17 +193,18 @@ URDF_OVERRIDES: tuple[tuple[str, str], ...] = (
 
 
 def cmd_urdf(args: argparse.Namespace) -> int:
-    """Write delta.urdf and delta_closures.json for the default (or overridden) geometry."""
+    """Write delta.urdf, delta_closures.json and delta_params.json (the geometry, which ``--params``
+    of every command and ``gym.make(..., params=...)`` read back) for the default, ``--params`` or
+    overridden geometry."""
     out = _check_outputs(args)
     from rich.console import Console
 
-    from delta_gym.device.description import write_description
-    from delta_gym.model.params import DEFAULT_PARAMS
+    from delta_gym.device.description import write_description, write_params_file
 
     changes = {name: getattr(args, name) for name, _ in URDF_OVERRIDES if getattr(args, name) is not None}
     console = Console()
-    params = DEFAULT_PARAMS.replace(**changes)  # a DeltaInputError is one line and exit status 2
-    files = write_description(out, params)
+    params = _params(args).replace(**changes)  # a DeltaInputError is one line and exit status 2
+    files = [*write_description(out, params), write_params_file(out, params)]
     if changes:
         console.print("overrides: " + ", ".join(f"{k} = {v:g}" for k, v in changes.items()))
     for path in files:
@@ -197,6 +219,7 @@ def add_urdf(sub: argparse._SubParsersAction) -> None:
         p.add_argument(
             "--" + name.replace("_", "-"), dest=name, type=finite_float, default=None, metavar="X", help=help_text
         )
+    _add_params(p)
     p.set_defaults(func=cmd_urdf)
 
 
@@ -213,7 +236,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     to_stdout = args.json == "-"
     con = console(stderr=to_stdout)
     with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=to_stdout) as progress:
-        result = run_validation(quick=args.quick, progress=progress)
+        result = run_validation(quick=args.quick, progress=progress, params=_params(args))
     summary = write_validation(result, _out_dir(args))
     con.print(validation_table(summary))
     for path in summary["files"]:
@@ -229,6 +252,7 @@ def add_validate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run (about 10 s)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _add_params(p)
     p.set_defaults(func=cmd_validate)
 
 
@@ -246,7 +270,7 @@ def cmd_bench_sim(args: argparse.Namespace) -> int:
     config = BenchSimConfig.quick() if args.quick else BenchSimConfig()
     to_stdout = args.json == "-"
     with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=True) as progress:
-        result = run_sim_benchmark(config, progress=progress)
+        result = run_sim_benchmark(config, progress=progress, params=_params(args))
     con = console(stderr=to_stdout, width=None if (sys.stderr if to_stdout else sys.stdout).isatty() else 130)
     title = "delta_gym simulation benchmark" + (" (quick: not representative)" if args.quick else "")
     for table in sim_speed_tables(result, title):
@@ -260,6 +284,7 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run, numbers not representative")
     p.add_argument("--no-progress", action="store_true", help="do not print the sweep's progress")
+    _add_params(p)
     p.set_defaults(func=cmd_bench_sim)
 
 
@@ -271,11 +296,16 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     path = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json"
     check_output_file(path, "--out")
     from delta_gym.device.calibration import calibrate
+    from delta_gym.device.sim import DeltaSim
     from delta_gym.report.calibration import calibration_table
     from delta_gym.report.console import console, rich_progress
 
-    with rich_progress(not args.no_progress) as progress:
-        result = calibrate(n_poses=args.poses, seed=args.seed, progress=progress)
+    sim = DeltaSim(_params(args))
+    try:
+        with rich_progress(not args.no_progress) as progress:
+            result = calibrate(sim, n_poses=args.poses, seed=args.seed, progress=progress)
+    finally:
+        sim.close()
     path = result.write(path)
     con = console()
     con.print(calibration_table(result))
@@ -291,6 +321,7 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--poses", type=int_at_least(2), default=40, help="number of holding poses (>= 2)")
     p.add_argument("--seed", type=nonnegative_int, default=777)
     p.add_argument("--no-progress", action="store_true")
+    _add_params(p)
     p.set_defaults(func=cmd_calibrate)
 
 
@@ -329,13 +360,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
     """The compensation-quality benchmark over every controller."""
     out = _check_outputs(args)
     from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
-    from delta_gym.report.benchmark import benchmark_table, write_benchmark
+    from delta_gym.report.benchmark import benchmark_tables, write_benchmark
     from delta_gym.report.console import console, rich_progress
 
     cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
     with rich_progress(not args.no_progress) as progress:
-        results = run_compensation_benchmark(cfg, policy=args.policy, calibration=args.calibration, progress=progress)
-    console().print(benchmark_table(results, cfg))
+        results = run_compensation_benchmark(
+            cfg,
+            policy=args.policy,
+            calibration=args.calibration,
+            progress=progress,
+            params=_params(args) if args.params else None,
+            policy_only=args.policy_only,
+        )
+    con = console(width=None if sys.stdout.isatty() else 100)
+    for table in benchmark_tables(results, cfg):
+        con.print(table)
     write_benchmark(results, cfg, out)
     print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark_bars.png, benchmark_timeseries.png")
     return 0
@@ -344,13 +384,20 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def add_bench(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="compensation-quality benchmark: none, analytic, calibrated, exact, residual")
     _add_out(p)
-    p.add_argument("--policy", type=policy_file, default=None, help="residual policy zip (default: the shipped ones)")
+    p.add_argument(
+        "--policy",
+        type=policy_file,
+        default=None,
+        help="residual policy: a zip or a run folder of delta-gym train or rl_zoo3.train (default: the shipped ones)",
+    )
     p.add_argument(
         "--calibration", type=calibration_file, default=None, help="calibration JSON (default: the shipped one)"
     )
     p.add_argument("--episodes", type=positive_int, default=4, help="held-out episodes per speed class")
     p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
+    p.add_argument("--policy-only", action="store_true", help="score only the residual policies, no baselines")
     p.add_argument("--no-progress", action="store_true")
+    _add_params(p)
     p.set_defaults(func=cmd_bench)
 
 
@@ -364,7 +411,7 @@ def cmd_bench_env(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console
     from delta_gym.report.speed import env_speed_table
 
-    result = run_env_benchmark(steps=args.steps)
+    result = run_env_benchmark(steps=args.steps, params=_params(args) if args.params else None)
     con = console()
     con.print(env_speed_table(result))
     _write_json(result, args.json, con)
@@ -375,44 +422,220 @@ def add_bench_env(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench-env", help="benchmark the Gymnasium envs (steps/s, overhead over the simulation)")
     p.add_argument("--steps", type=positive_int, default=400, help="control steps per repeat")
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON")
+    _add_params(p)
     p.set_defaults(func=cmd_bench_env)
+
+
+# --- train ---------------------------------------------------------------------------------------
+
+
+def _yaml_overrides(items: Sequence[str]) -> dict:
+    """``KEY=VALUE`` pairs with YAML values (``--set``)."""
+    import yaml
+
+    from delta_gym.errors import DeltaInputError
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise DeltaInputError(f"--set expects KEY=VALUE, got {item!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train a residual policy with stable-baselines3 from a zoo-format hyperparameter file."""
+    from delta_gym.training.train import train
+
+    overrides = _yaml_overrides(args.set)
+    if args.params:  # a path: JSON-ready in the metadata, read by every env (also subprocess workers)
+        overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "params": str(Path(args.params).resolve())}
+    out = train(
+        args.env,
+        args.algo,
+        args.timesteps,
+        args.seed,
+        args.out,
+        args.n_envs,
+        args.eval_freq,
+        args.eval_episodes,
+        args.checkpoint_freq,
+        not args.no_progress,
+        overrides,
+        args.hyperparams,
+    )
+    print(f"saved to {out} (policy.zip, policy.json, vecnormalize.pkl, best_model.zip; TensorBoard: {out / 'tb'})")
+    return 0
+
+
+def add_train(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a residual policy (SAC/TD3, zoo-format hyperparameters; [train] extra)")
+    p.add_argument("--env", default="DeltaHaptic-v0", help="registered id (with or without the delta_gym: prefix)")
+    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--timesteps", type=int, default=None, help="override n_timesteps of the hyperparameters")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=None, help="override n_envs (>1: subprocess workers)")
+    p.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_seed<seed>)")
+    p.add_argument("--hyperparams", default=None, metavar="YML", help="zoo-format file (default: the shipped one)")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="steps between held-out evaluations")
+    p.add_argument("--eval-episodes", type=int, default=4)
+    p.add_argument("--checkpoint-freq", type=int, default=50_000)
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    _add_params(p)
+    p.set_defaults(func=cmd_train)
+
+
+# --- hyperparams ---------------------------------------------------------------------------------
+
+
+def cmd_hyperparams(args: argparse.Namespace) -> int:
+    """Print the shipped zoo-format hyperparameter file (or its path, for ``rl_zoo3 ... -conf``)."""
+    from delta_gym.training.hyperparams_file import hyperparams_path
+
+    path = hyperparams_path(args.algo)
+    print(path if args.path else path.read_text(), end="\n" if args.path else "")
+    return 0
+
+
+def add_hyperparams(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hyperparams", help="the shipped rl-zoo3-format hyperparameters (--path: the file's path)")
+    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--path", action="store_true", help="print the file's path instead of its contents")
+    p.set_defaults(func=cmd_hyperparams)
+
+
+# --- sweep ---------------------------------------------------------------------------------------
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """One Optuna worker: run trials of a study in a shared storage (SQLite or PostgreSQL)."""
+    import optuna
+
+    from delta_gym.training.sweep import SweepConfig, best_policy_path, run_sweep
+
+    env_kwargs = _yaml_overrides(args.env_kwargs)
+    if args.params:
+        env_kwargs["params"] = str(Path(args.params).resolve())
+    cfg = SweepConfig(
+        env_id=args.env.removeprefix("delta_gym:"),
+        algo=args.algo,
+        timesteps=args.timesteps,
+        n_evaluations=args.n_evaluations,
+        eval_episodes=args.eval_episodes,
+        seed_base=args.seed,
+        out=Path(args.out),
+        env_kwargs=env_kwargs or None,
+        overrides=_yaml_overrides(args.set) or None,
+    )
+
+    def report_trial(study, trial) -> None:  # one line per finished trial of this worker
+        value = "" if trial.value is None else f", value {trial.value:.3f}"
+        seconds = trial.duration.total_seconds() if trial.duration else float("nan")
+        steps = len(trial.intermediate_values)
+        print(
+            f"trial {trial.number}: {trial.state.name.lower()}{value}, {steps} evaluations, {seconds:.1f} s", flush=True
+        )
+
+    study = run_sweep(
+        args.study, args.storage, args.n_trials, cfg, args.pruner, args.total_trials, callbacks=[report_trial]
+    )
+    states = [t.state for t in study.trials]
+    done = sum(s == optuna.trial.TrialState.COMPLETE for s in states)
+    pruned = sum(s == optuna.trial.TrialState.PRUNED for s in states)
+    print(f"study {study.study_name}: {len(states)} trials ({done} complete, {pruned} pruned)")
+    if done:
+        best = study.best_trial
+        print(f"best trial {best.number}: value {best.value:.3f}, params {best.params}")
+        print(f"best policy: {best_policy_path(study)}")
+    return 0
+
+
+def add_sweep(sub: argparse._SubParsersAction) -> None:
+    from delta_gym.training.sweep import DEFAULT_STORAGE, PRUNERS
+
+    p = sub.add_parser("sweep", help="Optuna sweep worker (SQLite or a shared PostgreSQL URL; [sweep] extra)")
+    p.add_argument("--study", default="delta_gym", help="study name (workers of one sweep share it)")
+    p.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna storage URL (default {DEFAULT_STORAGE})")
+    p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
+    p.add_argument("--total-trials", type=int, default=None, help="stop all workers at this many finished trials")
+    p.add_argument("--env", default="DeltaHaptic-v0")
+    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--timesteps", type=int, default=20_000, help="env steps per trial")
+    p.add_argument("--n-evaluations", type=int, default=4, help="intermediate evaluations per trial (pruning)")
+    p.add_argument("--eval-episodes", type=int, default=2)
+    p.add_argument("--pruner", default="median", choices=PRUNERS)
+    p.add_argument("--seed", type=int, default=0, help="trial n trains with seed SEED + n")
+    p.add_argument("--out", default="runs/sweeps", help="folder of the trials' policies (<out>/<study>/trial_<n>/)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env arguments (YAML values)")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    _add_params(p)
+    p.set_defaults(func=cmd_sweep)
 
 
 # --- record --------------------------------------------------------------------------------------
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    """Render one episode (tiny renderer, no display needed) to an animated GIF."""
+    """Film one episode of an env under a controller (the zero residual, or ``--policy``) as a GIF
+    or an mp4 (tiny renderer, no display needed)."""
     out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
     check_output_file(out, "--out")
     import gymnasium as gym
-    import numpy as np
-    from PIL import Image
 
     import delta_gym  # noqa: F401
+    from delta_gym.control import ResidualPolicyController, StaticController
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.report.video import VIDEO_SUFFIXES, write_video
 
-    env = gym.make(f"delta_gym:{args.env}", render_mode="rgb_array")
-    env.reset(seed=args.seed)
-    frames = []
-    for k in range(args.steps):
-        _, _, term, trunc, _ = env.step(np.zeros(3, dtype=np.float32))
-        if k % args.every == 0:
-            frames.append(Image.fromarray(env.render()))
-        if term or trunc:
-            break
-    env.close()
-    frames[0].save(out, save_all=True, append_images=frames[1:], duration=int(1000 * args.every / 100), loop=0)
-    print(f"wrote {out} ({len(frames)} frames)")
+    if out.suffix.lower() not in VIDEO_SUFFIXES:
+        raise DeltaInputError(f"--out must end in {' or '.join(VIDEO_SUFFIXES)}, got {out.name}")
+    env_kwargs: dict = {}
+    if args.policy:
+        controller = ResidualPolicyController.load(args.policy)
+        from delta_gym.control.policy_file import load_policy
+
+        meta = load_policy(args.policy).metadata
+        env_kwargs.update({k: v for k, v in (meta.get("env_kwargs") or {}).items() if k not in ("render_mode",)})
+        env_kwargs.update(compensator=controller.compensator, force_sensor=controller.force_sensor)
+    else:
+        controller = StaticController(args.compensator, f"{args.compensator} (zero residual)")
+        env_kwargs["compensator"] = args.compensator
+    if args.params:
+        env_kwargs["params"] = args.params
+    width, height = (int(v) for v in args.size.lower().split("x"))
+    env = gym.make(
+        f"delta_gym:{args.env.removeprefix('delta_gym:')}",
+        render_mode="rgb_array",
+        render_size=(width, height),
+        **env_kwargs,
+    )
+    from delta_gym.report.video import film_episode
+
+    try:
+        frames = film_episode(env.unwrapped, controller, args.seed, args.steps, args.every)
+        fps = env.unwrapped.control_hz / args.every
+    finally:
+        env.close()
+    write_video(frames, out, fps)
+    print(f"wrote {out} ({len(frames)} frames, {controller.name}, {out.stat().st_size / 1024:.0f} kB)")
     return 0
 
 
 def add_record(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("record", help="record an episode of an env as a GIF")
+    p = sub.add_parser("record", help="film an episode of an env (any policy) as a GIF or an mp4")
     p.add_argument("--env", type=env_id, default="DeltaHapticWall-v0", help="a delta_gym env id")
-    p.add_argument("--out", default=None, help="GIF path (default out/record/<env>.gif)")
+    p.add_argument("--out", default=None, help="a .gif or .mp4 path (default out/record/<env>.gif)")
+    p.add_argument(
+        "--policy", type=policy_file, default=None, help="policy zip or run folder (default: the zero residual)"
+    )
+    p.add_argument("--compensator", default="analytic", help="static compensator without --policy")
     p.add_argument("--seed", type=nonnegative_int, default=0)
-    p.add_argument("--steps", type=positive_int, default=300, help="control steps")
+    p.add_argument("--steps", type=positive_int, default=None, help="control steps (default: the whole episode)")
     p.add_argument("--every", type=positive_int, default=3, help="keep every n-th frame")
+    p.add_argument("--size", default="320x240", help="frame size WIDTHxHEIGHT in pixels")
+    _add_params(p)
     p.set_defaults(func=cmd_record)
 
 
@@ -452,6 +675,9 @@ def add_soak(sub: argparse._SubParsersAction) -> None:
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
+    add_train,
+    add_sweep,
+    add_hyperparams,
     add_paper,
     add_workspace,
     add_bench_model,

@@ -82,14 +82,17 @@ def calibration_file(text: str) -> str:
 
 
 def policy_file(text: str) -> str:
-    """An argparse type: an existing policy zip (``run/policy`` finds ``run/policy.zip`` too)."""
+    """An argparse type: an existing policy zip (``run/policy`` finds ``run/policy.zip`` too), or a run
+    folder of ``delta-gym train`` or ``rl_zoo3.train`` that holds one."""
     path = Path(text)
     if path.is_file():
         return text
     if path.suffix != ".zip" and path.with_name(path.name + ".zip").is_file():
         return str(path.with_name(path.name + ".zip"))
     if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a policy .zip file")
+        if any(path.glob("*.zip")):
+            return text
+        raise argparse.ArgumentTypeError(f"{text!r} is a directory without a policy .zip file")
     raise argparse.ArgumentTypeError(f"policy file {text!r} does not exist")
 
 

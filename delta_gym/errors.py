@@ -8,6 +8,7 @@ that every layer words its errors the same way.
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
 from collections.abc import Sequence
@@ -127,9 +128,11 @@ def check_int(value: object, name: str, low: int | None = None, high: int | None
 
 
 def check_choice(value: object, name: str, choices: Sequence[str]) -> str:
-    """One of ``choices`` (strings)."""
+    """One of ``choices`` (strings); the error names the closest choice."""
     if not (isinstance(value, str) and value in choices):
-        raise DeltaInputError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+        close = difflib.get_close_matches(str(value), list(choices), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise DeltaInputError(f"unknown {name} {value!r}{hint}; {name} must be one of {', '.join(map(repr, choices))}")
     return value
 
 

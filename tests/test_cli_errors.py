@@ -140,7 +140,7 @@ def test_item3_debug_shows_the_exception(tmp_path):
 def test_item3_unexpected_failures_are_one_line_with_status_1(monkeypatch, tmp_path, capsys):
     import delta_gym.report.paper as paper
 
-    def broken(out):
+    def broken(out, params=None):
         raise RuntimeError("disk on fire\nsecond line")
 
     monkeypatch.setattr(paper, "write_paper", broken)

@@ -34,6 +34,8 @@ from delta_gym.control import Controller, FeedforwardController, ResidualPolicyC
 from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.errors import DeltaInputError
+from delta_gym.model.params import DeltaParams
 from delta_gym.operator.hand import ArmParams
 from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, MixTask, WallTask
 from delta_gym.progress import ProgressHook, report
@@ -144,8 +146,11 @@ def _free_metrics(rollouts: list[dict]) -> dict[str, float]:
     }
 
 
-def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: str | None = None) -> dict:
-    """All metrics for one controller (see the module docstring)."""
+def evaluate_controller(
+    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+) -> dict:
+    """All metrics for one controller (see the module docstring), on the device of ``params``
+    (default: the paper's)."""
     comp = controller.compensator
     sensor = bool(getattr(controller, "force_sensor", False))
     out: dict = {"controller": controller.name, "compensator": comp, "force_sensor": sensor}
@@ -156,13 +161,20 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         "force_sensor": sensor,
         "residual_law": getattr(controller, "residual_law", None),
     }
+    if params is not None:
+        common["params"] = params
+    task_params = {} if params is None else {"params": params}
     # Static grid on the friction-free device, held by a stiff hand.
     env = DeltaHapticEnv(
-        task=FixedPointTask(WORKSPACE_CENTRE_M), drive=DriveParams().ideal(), arm=STIFF_HAND, episode_s=0.6, **common
+        task=FixedPointTask(WORKSPACE_CENTRE_M, **task_params),
+        drive=DriveParams().ideal(),
+        arm=STIFF_HAND,
+        episode_s=0.6,
+        **common,
     )
     forces, terr = [], []
     for p in grid_points(cfg):
-        env.task = FixedPointTask(p)
+        env.task = FixedPointTask(p, **task_params)
         r = run_episode(env, controller, seed=cfg.seed_base)
         tail = slice(-20, None)
         forces.append(np.linalg.norm(r["felt_force_n"][tail].mean(axis=0)))
@@ -176,7 +188,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     # Free space, slow and fast reaches, nominal device.
     series = None
     for speed in ("slow", "fast"):
-        env = DeltaHapticEnv(task=FreeSpaceTask(speed=speed), episode_s=cfg.episode_s, **common)
+        env = DeltaHapticEnv(task=FreeSpaceTask(speed=speed, **task_params), episode_s=cfg.episode_s, **common)
         rolls = [run_episode(env, controller, cfg.seed_base + k) for k in range(cfg.episodes)]
         env.close()
         for k, v in _free_metrics(rolls).items():
@@ -184,10 +196,12 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         if speed == "fast":
             series = {"time_s": rolls[0]["time_s"].tolist(), "felt_force_n": rolls[0]["felt_force_n"].tolist()}
     # Drift of the released handle from rest.
-    env = DeltaHapticEnv(task=FixedPointTask(WORKSPACE_CENTRE_M), operator=False, episode_s=1.0, **common)
+    env = DeltaHapticEnv(
+        task=FixedPointTask(WORKSPACE_CENTRE_M, **task_params), operator=False, episode_s=1.0, **common
+    )
     drifts = []
     for p in grid_points(cfg)[:: max(1, len(grid_points(cfg)) // cfg.drift_points)][: cfg.drift_points]:
-        env.task = FixedPointTask(p)
+        env.task = FixedPointTask(p, **task_params)
         r = run_episode(env, controller, seed=cfg.seed_base)
         drifts.append(1e3 * np.linalg.norm(r["handle_pos_m"][-1] - p) / max(r["time_s"][-1], 1e-9))
     env.close()
@@ -195,7 +209,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
     # Virtual walls: the floor of DeltaHapticWall-v0, then (extended) other orientations and stiffnesses.
     walls = {"": ({}, 500)} | (EXTRA_WALLS if cfg.extended else {})
     for name, (kwargs, offset) in walls.items():
-        env = DeltaHapticEnv(task=WallTask(**kwargs), episode_s=cfg.episode_s, **common)
+        env = DeltaHapticEnv(task=WallTask(**kwargs, **task_params), episode_s=cfg.episode_s, **common)
         sq = steps = 0.0
         for k in range(cfg.wall_episodes):
             r = run_episode(env, controller, cfg.seed_base + offset + k)
@@ -205,7 +219,7 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
         out[f"wall_{name + '_' if name else ''}rms_n"] = float(math.sqrt(sq / steps)) if steps else float("nan")
     if cfg.extended:
         for name, (kwargs, offset) in EXTRA_FREE.items():
-            env = DeltaHapticEnv(task=FreeSpaceTask(**kwargs), episode_s=cfg.episode_s, **common)
+            env = DeltaHapticEnv(task=FreeSpaceTask(**kwargs, **task_params), episode_s=cfg.episode_s, **common)
             rolls = [run_episode(env, controller, cfg.seed_base + offset + k) for k in range(cfg.episodes)]
             env.close()
             for k, v in _free_metrics(rolls).items():
@@ -221,7 +235,8 @@ def evaluate_controller(controller: Controller, cfg: BenchConfig, calibration: s
 def _letgo_drift_mmps(controller: Controller, cfg: BenchConfig, common: dict) -> float:
     """Mean handle speed (mm/s) from LETGO_SETTLE_S to LETGO_SETTLE_S + 1 s after the operator lets go
     mid-reach: a transparent device leaves a released handle where it comes to rest."""
-    task = MixTask(weights={"free": 1.0}, let_go_probability=1.0, let_go_s=(1.0, 2.0), arm_ranges=None)
+    task_params = {"params": common["params"]} if "params" in common else {}
+    task = MixTask(weights={"free": 1.0}, let_go_probability=1.0, let_go_s=(1.0, 2.0), arm_ranges=None, **task_params)
     episode_s = 2.0 + LETGO_SETTLE_S + 1.0
     env = DeltaHapticEnv(task=task, episode_s=episode_s, **common)
     speeds = []
@@ -238,21 +253,27 @@ def _letgo_drift_mmps(controller: Controller, cfg: BenchConfig, common: dict) ->
     return float(np.mean(speeds))
 
 
-def default_controllers(policy: str | Path | None = None) -> list[Controller]:
+def default_controllers(policy: str | Path | None = None, policy_only: bool = False) -> list[Controller]:
     """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
     inertia feed-forward at the control rate), calibrated+identified dynamics (the identified inertia
-    and friction fed forward at 1 kHz) and the given policy or every shipped one."""
-    ctrls: list[Controller] = [
-        StaticController(c, name)
-        for c, name in (
-            ("none", "none"),
-            ("analytic", "analytic"),
-            ("calibrated", "calibrated"),
-            ("exact", "exact-statics"),
-        )
-    ]
-    ctrls.append(FeedforwardController("calibrated"))
-    ctrls.append(IdentifiedDynamicsController("calibrated"))
+    and friction fed forward at 1 kHz) and the given policy or every shipped one (``policy_only``:
+    the policies alone)."""
+    ctrls: list[Controller] = (
+        []
+        if policy_only
+        else [
+            StaticController(c, name)
+            for c, name in (
+                ("none", "none"),
+                ("analytic", "analytic"),
+                ("calibrated", "calibrated"),
+                ("exact", "exact-statics"),
+            )
+        ]
+    )
+    if not policy_only:
+        ctrls.append(FeedforwardController("calibrated"))
+        ctrls.append(IdentifiedDynamicsController("calibrated"))
     for path in [Path(policy)] if policy else shipped_policies():
         try:
             ctrls.append(ResidualPolicyController.load(path))
@@ -276,13 +297,18 @@ def run_compensation_benchmark(
     policy: str | Path | None = None,
     calibration: str | None = None,
     progress: ProgressHook | None = None,
+    params: DeltaParams | None = None,
+    policy_only: bool = False,
 ) -> list[dict]:
-    """Evaluate every default controller (``default_controllers``); one result dict each."""
+    """Evaluate every default controller (``default_controllers``; ``policy_only``: the residual
+    policies alone) on the device of ``params`` (default: the paper's); one result dict each."""
     cfg = cfg or BenchConfig()
-    ctrls = default_controllers(policy)
+    ctrls = default_controllers(policy, policy_only)
+    if not ctrls:
+        raise DeltaInputError("no controller to benchmark: no --policy given and no shipped policy could be loaded")
     results = []
     for k, c in enumerate(ctrls):
         report(progress, f"benchmark: {c.name}", k, len(ctrls))
-        results.append(evaluate_controller(c, cfg, calibration))
+        results.append(evaluate_controller(c, cfg, calibration, params))
     report(progress, "benchmark", len(ctrls), len(ctrls))
     return results

@@ -16,9 +16,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 from numpy.typing import ArrayLike
 
+from delta_gym.device.bullet import pb
 from delta_gym.device.description import joint_positions, packaged_description, write_description
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
 from delta_gym.device.sim_types import SimState, SolverSettings
@@ -30,6 +30,7 @@ from delta_gym.errors import (
     as_vec3,
     check_positive,
 )
+from delta_gym.model.config import as_config
 from delta_gym.model.kinematics import fk_components, forward_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
@@ -69,10 +70,9 @@ class DeltaSim:
     ) -> None:
         self.client_id: int | None = None  # set first: close() and __del__ rely on it
         self._closed = False
-        if not isinstance(params, DeltaParams):
-            raise DeltaInputError(f"params must be a DeltaParams, got {type(params).__name__}")
-        if drive is not None and not isinstance(drive, DriveParams):
-            raise DeltaInputError(f"drive must be a DriveParams or None, got {type(drive).__name__}")
+        params = as_config(params, DeltaParams, "params")
+        if drive is not None:
+            drive = as_config(drive, DriveParams, "drive")
         if solver is not None and not isinstance(solver, SolverSettings):
             raise DeltaInputError(f"solver must be a SolverSettings or None, got {type(solver).__name__}")
         physics_hz = check_positive(physics_hz, "physics_hz")

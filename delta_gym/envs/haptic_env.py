@@ -18,7 +18,6 @@ hand feels is what the reward scores.
 
 from __future__ import annotations
 
-import inspect
 import math
 import os
 import sys
@@ -48,6 +47,7 @@ from delta_gym.errors import (
     check_number,
     check_positive,
 )
+from delta_gym.model.config import as_config, as_kwargs
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
@@ -69,7 +69,8 @@ class DeltaHapticEnv(gym.Env):
             control_hz. The compensator and F_des run at physics rate; the residual changes at control
             rate (default 100 Hz: ten times the bandwidth of voluntary arm motion, and 400-step
             episodes an off-policy learner can assign credit over).
-        episode_s: length of the operator motion drawn per episode (the registered time limit).
+        episode_s: length of the operator motion drawn per episode; the env truncates itself after
+            ``max_episode_steps = round(episode_s * control_hz)`` steps (the ids register no fixed limit).
         residual_limit_nm: torque of a full-scale action (N m at each disk).
         force_scale_n, action_penalty, failure_penalty, max_step_cost: the reward (``reward.Reward``).
         randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
@@ -79,11 +80,13 @@ class DeltaHapticEnv(gym.Env):
             (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
             force error (``reward.Reward.release_speed_scale_mps``).
         velocity_cutoff_hz, accel_cutoff_hz: the servo loop's estimators.
-        params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver.
+        params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver;
+            ``params``, ``drive`` and ``arm`` also as a dict of fields or a JSON/YAML file path.
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
-        task_kwargs: keyword arguments of the named task.
+        task_kwargs: keyword arguments of the named task (a dict or a JSON/YAML file path).
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``).
-        render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI).
+        render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
+            display it warns and runs headless, ``render()`` then returning None).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 100}
@@ -105,12 +108,12 @@ class DeltaHapticEnv(gym.Env):
         operator: bool = True,
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
-        params: DeltaParams = DEFAULT_PARAMS,
-        drive: DriveParams | None = None,
-        arm: ArmParams = DEFAULT_ARM,
+        params: DeltaParams | dict | str = DEFAULT_PARAMS,
+        drive: DriveParams | dict | str | None = None,
+        arm: ArmParams | dict | str = DEFAULT_ARM,
         solver: SolverSettings | None = None,
         calibration: str | None = None,
-        task_kwargs: dict | None = None,
+        task_kwargs: dict | str | None = None,
         residual_law: ResidualLaw | None = None,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
@@ -124,24 +127,33 @@ class DeltaHapticEnv(gym.Env):
             raise DeltaInputError(f"physics_hz ({physics_hz}) must be a positive multiple of control_hz ({control_hz})")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise DeltaInputError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_mode == "human" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-            # pybullet.connect(GUI) without an X server exits the interpreter: refuse instead.
-            raise DeltaInputError("render_mode='human' needs a display (DISPLAY is unset); use 'rgb_array'")
+        gui = render_mode == "human"
+        if gui and not _display_available():
+            # pybullet.connect(GUI) without an X server exits the interpreter: run headless instead
+            # (so that Gymnasium's check_env, which makes every declared render mode, passes).
+            gym.logger.warn("render_mode='human' needs a display (DISPLAY is unset): running without a window")
+            gui = False
         for name, flag in (("randomize", randomize), ("force_sensor", force_sensor), ("operator", operator)):
             if not isinstance(flag, bool | np.bool_):
                 raise DeltaInputError(f"{name} must be True or False, got {flag!r}")
-        if not isinstance(params, DeltaParams):
-            raise DeltaInputError(f"params must be a DeltaParams, got {type(params).__name__}")
-        if drive is not None and not isinstance(drive, DriveParams):
-            raise DeltaInputError(f"drive must be a DriveParams or None, got {type(drive).__name__}")
+        params = as_config(params, DeltaParams, "params")
+        drive = as_config(drive, DriveParams, "drive") if drive is not None else None
+        arm = as_config(arm, ArmParams, "arm")
         self.render_size = _render_size(render_size)
         self.episode_s = check_number(episode_s, "episode_s", 1.0 / control_hz, MAX_EPISODE_S)
+        #: Control steps per episode, after which ``step`` reports ``truncated=True``.
+        self.max_episode_steps = max(1, int(round(self.episode_s * control_hz)))
+        self._elapsed_steps = 0
         self.residual_limit_nm = check_nonnegative(residual_limit_nm, "residual_limit_nm")
         self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost)
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
+        # This instance's modes: without a display "human" cannot open a window, so it is not offered
+        # (Gymnasium's check_env makes every mode listed here).
+        headless = not _display_available() and render_mode != "human"
+        modes = ["rgb_array"] if headless else self.metadata["render_modes"]
+        self.metadata = {**self.metadata, "render_modes": list(modes), "render_fps": int(round(control_hz))}
         self.params = params
         self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
         self.n_substeps = int(round(ratio))
@@ -152,7 +164,7 @@ class DeltaHapticEnv(gym.Env):
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
         self._closed = False
-        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=render_mode == "human", solver=solver)
+        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver)
         try:
             self.servo = ServoLoop(self.sim, compensator_obj, velocity_cutoff_hz, accel_cutoff_hz, residual_law)
         except BaseException:
@@ -209,6 +221,7 @@ class DeltaHapticEnv(gym.Env):
             self.hand = OperatorHand(arm)
         self.hand.reset(episode.motion, position_m=self.sim.handle_pos_m)
         self._release_s = math.inf if episode.release_s is None else float(episode.release_s)
+        self._elapsed_steps = 0
         self._last_action = np.zeros(3)
         self._hand_force = np.zeros(3)
         self.servo.reset(episode.world if self._world_active else None)
@@ -295,7 +308,9 @@ class DeltaHapticEnv(gym.Env):
             info["failure"] = failure
         if self.render_mode == "human":
             self.render()
-        return obs, float(reward), terminated, False, info
+        self._elapsed_steps += 1
+        truncated = not terminated and self._elapsed_steps >= self.max_episode_steps
+        return obs, float(reward), terminated, truncated, info
 
     # -- rendering ----------------------------------------------------------------------------------
     def render(self):
@@ -331,18 +346,16 @@ def _render_size(size: object) -> tuple[int, int]:
     return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
 
 
-def _make_task(task: str | Task, params: DeltaParams, task_kwargs: dict | None) -> Task:
-    """The Task instance, or the named task built with ``task_kwargs``."""
+def _display_available() -> bool:
+    """False on Linux without an X display (PyBullet's GUI would exit the interpreter)."""
+    return not (sys.platform.startswith("linux") and not os.environ.get("DISPLAY"))
+
+
+def _make_task(task: str | Task, params: DeltaParams, task_kwargs: dict | str | None) -> Task:
+    """The Task instance, or the named task built with ``task_kwargs`` (a dict or a JSON/YAML file)."""
     if isinstance(task, Task):
         if task_kwargs:
             raise DeltaInputError("task_kwargs only apply to a task given by name")
         return task
-    check_choice(task, "task", tuple(TASKS))
-    if task_kwargs is not None and not isinstance(task_kwargs, dict):
-        raise DeltaInputError(f"task_kwargs must be a dict or None, got {type(task_kwargs).__name__}")
-    cls = TASKS[task]
-    try:
-        inspect.signature(cls).bind(params, **(task_kwargs or {}))
-    except TypeError as exc:
-        raise DeltaInputError(f"task_kwargs for task {task!r}: {exc}") from None
-    return cls(params, **(task_kwargs or {}))
+    cls = TASKS[check_choice(task, "task", tuple(TASKS))]
+    return cls(params, **as_kwargs(task_kwargs, cls.__init__, "task_kwargs", ("self", "params")))
