@@ -180,7 +180,7 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
     assert "delta_gym/urdf/delta_params.json" in names and "delta_gym/py.typed" in names
     assert "delta_gym/training/hyperparams/sac.yml" in names and "delta_gym/training/hyperparams/td3.yml" in names
     meta = zipfile.ZipFile(wheel).read(next(n for n in names if n.endswith("METADATA"))).decode()
-    assert "Classifier: Typing :: Typed" in meta and "Project-URL: Source" in meta
+    assert "Classifier: Typing :: Typed" in meta  # no Project-URL until the project has a public home
     assert "Provides-Extra: sweep" in meta and "Provides-Extra: video" in meta
 
     venv = tmp_path / "venv"
