@@ -60,8 +60,12 @@ def test_committed_files_are_the_generated_defaults():
 
 
 def test_write_description_writes_the_generated_files(tmp_path):
-    urdf, clos = write_description(tmp_path)
-    assert urdf.read_text() == urdf_text() and clos.read_text() == closures_json()
+    files = write_description(tmp_path)
+    assert len(files) == 4
+    for mech in ("reduced", "full"):
+        urdf, clos = write_description(tmp_path / mech, mechanism=mech)
+        assert urdf.read_text() == urdf_text(mechanism=mech) and clos.read_text() == closures_json(mechanism=mech)
+        assert (tmp_path / urdf.name).read_text() == urdf.read_text()
 
 
 def test_urdf_masses_match_table_2():

@@ -1,6 +1,12 @@
 """The device description: links, joints and loop closures of the delta, and its URDF.
 
-The mechanism is a tree (what URDF can say) plus loop closures (what it cannot). Per limb i:
+Two mechanisms share the geometry, the masses and the platform on its sliders: the **reduced** tree
+of ``delta_gym.device.reduced`` (the default: one body per bar pair, 12 DOF, 9 closure rows) and the
+**full** tree described here (every parallelogram link, 18 DOF, 15 closure rows), kept selectable
+with ``mechanism="full"``. Files: ``delta.urdf``/``delta_closures.json`` (full),
+``delta_reduced.urdf``/``delta_reduced_closures.json`` (reduced).
+
+The full mechanism is a tree (what URDF can say) plus loop closures (what it cannot). Per limb i:
 
     base -(disk_i: y)-> disk_i -(b_i: y)-> upper_i -(ua_i: x)-> longa_i -(la_i: x)-> lower_i
                                            upper_i -(ub_i: x)-> longb_i
@@ -33,7 +39,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -41,156 +46,62 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 from numpy.typing import ArrayLike
 
-from delta_gym.errors import as_vec3
+from delta_gym.device.links import (
+    BAR_RADIUS_M,
+    DISK_THICKNESS_M,  # noqa: F401 - re-exported
+    ROD_RPY_Y,
+    SLIDER_MASS_KG,  # noqa: F401 - re-exported
+    SLIDER_RANGE_M,
+    Closure,
+    Joint,
+    Link,
+    base_link,
+    disk_and_upper,
+    hinge_point,
+    platform_link,
+    platform_sliders,
+    rod_inertia,
+)
+from delta_gym.device.reduced import build_reduced_mechanism
+from delta_gym.errors import DeltaInputError, as_vec3
 from delta_gym.model.kinematics import forward_kinematics, passive_angles
 from delta_gym.model.params import DEFAULT_PARAMS, LIMB_ANGLES_RAD, DeltaParams
 
+#: The mechanisms a description exists for; "reduced" (``delta_gym.device.reduced``) is the default.
+MECHANISMS = ("reduced", "full")
+DEFAULT_MECHANISM = "full"
+
 URDF_NAME = "delta.urdf"
 CLOSURES_NAME = "delta_closures.json"
-
-#: Cross-section radius of the bars and short links, m (visual and axial inertia only).
-BAR_RADIUS_M = 0.004
-#: Half disk thickness, m.
-DISK_THICKNESS_M = 0.006
-#: Mass of each of the two virtual slider links that carry the platform (kg): negligible against the
-#: platform's 0.77 kg, nonzero because a Featherstone link needs mass.
-SLIDER_MASS_KG = 1e-4
-#: Travel of the virtual sliders (m), far outside the workspace.
-SLIDER_RANGE_M = 1.0
+#: File names per mechanism: (URDF, closures).
+FILE_NAMES = {"full": (URDF_NAME, CLOSURES_NAME), "reduced": ("delta_reduced.urdf", "delta_reduced_closures.json")}
 
 
-@dataclass(frozen=True)
-class Link:
-    """One rigid link: mass (kg), centre of mass and inertia (kg m^2, about the COM, link axes)."""
-
-    name: str
-    mass_kg: float
-    com_m: tuple[float, float, float]
-    inertia: tuple[float, float, float]  # ixx, iyy, izz (principal axes along the link axes)
-    visual: str  # an URDF <geometry> body
-    visual_origin: tuple[tuple[float, float, float], tuple[float, float, float]]
-    color: str
-
-
-@dataclass(frozen=True)
-class Joint:
-    """A revolute joint: its frame in the parent link (xyz in m, rpy in rad) and axis."""
-
-    name: str
-    parent: str
-    child: str
-    xyz: tuple[float, float, float]
-    rpy: tuple[float, float, float]
-    axis: tuple[float, float, float]
-    kind: str = "continuous"  # or "prismatic"
-
-
-@dataclass(frozen=True)
-class Closure:
-    """A loop closure. ``kind="point"``: the same point on two links, given in each link frame (m).
-    ``kind="gear"``: the joint angles of the two links' own (inboard) joints obey
-    q_a + ratio * q_b = 0, the closure of a parallelogram written in joint space."""
-
-    name: str
-    kind: str
-    link_a: str
-    link_b: str
-    point_a_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    point_b_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    ratio: float = 0.0
-    aux_link: str | None = None
-
-
-def _rod(mass: float, length: float, axis: int) -> tuple[float, float, float]:
-    """Inertia of a slender solid cylinder along ``axis`` (0, 1, 2) about its centre."""
-    transverse = mass * (3 * BAR_RADIUS_M**2 + length**2) / 12.0
-    axial = 0.5 * mass * BAR_RADIUS_M**2
-    out = [transverse] * 3
-    out[axis] = axial
-    return tuple(out)  # type: ignore[return-value]
-
-
-def _half_disk_inertia(params: DeltaParams) -> tuple[float, float, float]:
-    """Homogeneous half disk of radius R in its frame's x-z plane, straight edge on z, arc on -x,
-    about its centroid (which lies at x = -r). Thin plate of thickness DISK_THICKNESS_M."""
-    m, R, r, t = params.disk_mass_kg, params.disk_radius_m, params.r_m, DISK_THICKNESS_M
-    i_about_centre = (m * (R**2 / 4 + t**2 / 12), m * R**2 / 2, m * (R**2 / 4 + t**2 / 12))
-    return (i_about_centre[0], i_about_centre[1] - m * r**2, i_about_centre[2] - m * r**2)
-
-
-def build_mechanism(params: DeltaParams = DEFAULT_PARAMS) -> tuple[list[Link], list[Joint], list[Closure]]:
-    """Links (base first, in depth-first order), joints and closures for a DeltaParams."""
+def build_mechanism(
+    params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM
+) -> tuple[list[Link], list[Joint], list[Closure]]:
+    """Links (base first, in depth-first order), joints and closures of ``mechanism`` ("reduced",
+    the default, or "full") for a DeltaParams."""
+    if mechanism == "reduced":
+        return build_reduced_mechanism(params)
+    if mechanism != "full":
+        raise DeltaInputError(f"mechanism must be one of {MECHANISMS}, got {mechanism!r}")
     p = params
     w = p.parallelogram_width_m
-    links: list[Link] = [
-        Link(
-            "base",
-            0.0,
-            (0.0, 0.0, 0.0),
-            (0.0, 0.0, 0.0),
-            f'<cylinder radius="{p.base_radius_m + 0.03}" length="0.01"/>',
-            ((-0.02, 0.0, 0.0), (0.0, math.pi / 2, 0.0)),
-            "0.3 0.3 0.3 1",
-        )
-    ]
+    links: list[Link] = [base_link(p)]
     joints: list[Joint] = []
     closures: list[Closure] = []
-    slider_inertia = (1e-8, 1e-8, 1e-8)
-    for name, parent, axis in (
-        ("slider_x", "base", (1, 0, 0)),
-        ("slider_y", "slider_x", (0, 1, 0)),
-        ("platform", "slider_y", (0, 0, 1)),
-    ):
-        joints.append(Joint(f"platform_{'xyz'[axis.index(1)]}", parent, name, (0, 0, 0), (0, 0, 0), axis, "prismatic"))
-        if name == "platform":
-            links.append(_platform_link(p))
-        else:
-            links.append(
-                Link(
-                    name,
-                    SLIDER_MASS_KG,
-                    (0, 0, 0),
-                    slider_inertia,
-                    '<sphere radius="0.001"/>',
-                    ((0, 0, 0), (0, 0, 0)),
-                    "0 0 0 0",
-                )
-            )
-    rod_rpy_y = (math.pi / 2, 0.0, 0.0)  # URDF cylinders lie on z; this turns one onto y
+    slider_links, slider_joints = platform_sliders(p, platform_link(p))
+    links += slider_links
+    joints += slider_joints
     for i, phi in enumerate(LIMB_ANGLES_RAD, start=1):
         phi = float(phi)
-        a = p.base_radius_m
-        joints.append(
-            Joint(
-                f"disk_{i}", "base", f"disk_{i}", (0.0, -a * math.sin(phi), a * math.cos(phi)), (phi, 0, 0), (0, 1, 0)
-            )
-        )
-        links.append(
-            Link(
-                f"disk_{i}",
-                p.disk_mass_kg,
-                (-p.r_m, 0.0, 0.0),
-                _half_disk_inertia(p),
-                f'<cylinder radius="{p.disk_radius_m}" length="{DISK_THICKNESS_M}"/>',
-                ((0.0, 0.0, 0.0), rod_rpy_y),
-                "0.8 0.2 0.2 1" if i == 1 else ("0.2 0.7 0.2 1" if i == 2 else "0.2 0.3 0.8 1"),
-            )
-        )
-        joints.append(Joint(f"b_{i}", f"disk_{i}", f"upper_{i}", (0.0, 0.0, p.disk_radius_m), (0, 0, 0), (0, 1, 0)))
-        links.append(
-            Link(
-                f"upper_{i}",
-                p.short_link_mass_kg,
-                (0.0, 0.0, 0.0),
-                _rod(p.short_link_mass_kg, w, 1),
-                f'<cylinder radius="{BAR_RADIUS_M}" length="{w}"/>',
-                ((0.0, 0.0, 0.0), rod_rpy_y),
-                "0.7 0.7 0.7 1",
-            )
-        )
+        limb_links, limb_joints = disk_and_upper(p, i, phi)
+        links += limb_links
+        joints += limb_joints
         bar_visual = f'<cylinder radius="{BAR_RADIUS_M}" length="{p.bar_length_m}"/>'
         bar_origin = ((0.0, 0.0, p.bar_length_m / 2), (0.0, 0.0, 0.0))
-        bar_inertia = _rod(p.long_link_mass_kg, p.bar_length_m, 2)
+        bar_inertia = rod_inertia(p.long_link_mass_kg, p.bar_length_m, 2)
         bar_com = (0.0, 0.0, p.bar_length_m / 2)
         joints.append(Joint(f"ua_{i}", f"upper_{i}", f"longa_{i}", (0.0, -w / 2, 0.0), (0, 0, 0), (1, 0, 0)))
         links.append(
@@ -202,9 +113,9 @@ def build_mechanism(params: DeltaParams = DEFAULT_PARAMS) -> tuple[list[Link], l
                 f"lower_{i}",
                 p.short_link_mass_kg,
                 (0.0, w / 2, 0.0),
-                _rod(p.short_link_mass_kg, w, 1),
+                rod_inertia(p.short_link_mass_kg, w, 1),
                 f'<cylinder radius="{BAR_RADIUS_M}" length="{w}"/>',
-                ((0.0, w / 2, 0.0), rod_rpy_y),
+                ((0.0, w / 2, 0.0), ROD_RPY_Y),
                 "0.7 0.7 0.7 1",
             )
         )
@@ -216,34 +127,19 @@ def build_mechanism(params: DeltaParams = DEFAULT_PARAMS) -> tuple[list[Link], l
         closures.append(Closure(f"parallelogram_{i}_lower", "gear", f"longa_{i}", f"lower_{i}", ratio=1.0))
         closures.append(Closure(f"parallelogram_{i}_bar", "gear", f"longa_{i}", f"longb_{i}", ratio=-1.0))
         # The hinge at C_i: C_i = P + R(phi_i)[0, 0, b], in the platform frame (at P, level).
-        c_local = (0.0, -p.platform_radius_m * math.sin(phi), p.platform_radius_m * math.cos(phi))
+        c_local = hinge_point(p, phi)
         closures.append(Closure(f"hinge_c{i}", "point", f"lower_{i}", "platform", (0.0, w / 2, 0.0), c_local))
     return links, joints, closures
-
-
-def _platform_link(p: DeltaParams) -> Link:
-    """Platform with handle, a disc of radius b in the Y-Z plane; frame and COM at the handle point P."""
-    m, b, t = p.platform_mass_kg, p.platform_radius_m, 0.02
-    inertia = (m * b**2 / 2, m * (3 * b**2 + t**2) / 12, m * (3 * b**2 + t**2) / 12)
-    return Link(
-        "platform",
-        m,
-        (0.0, 0.0, 0.0),
-        inertia,
-        f'<cylinder radius="{b}" length="{t}"/>',
-        ((0.0, 0.0, 0.0), (0.0, math.pi / 2, 0.0)),
-        "0.9 0.6 0.1 1",
-    )
 
 
 def _fmt(v: tuple[float, ...]) -> str:
     return " ".join(f"{x:.10g}" for x in v)
 
 
-def urdf_text(params: DeltaParams = DEFAULT_PARAMS) -> str:
+def urdf_text(params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM) -> str:
     """The URDF of the mechanism's spanning tree. Only the handle has a collision shape, so the
     mechanism's links never collide with each other; a user may still touch the handle."""
-    links, joints, _ = build_mechanism(params)
+    links, joints, _ = build_mechanism(params, mechanism)
     out = [
         '<?xml version="1.0"?>',
         "<!-- Generated by `delta-gym urdf`; do not edit by hand. -->",
@@ -301,11 +197,12 @@ def urdf_text(params: DeltaParams = DEFAULT_PARAMS) -> str:
     return "\n".join(out) + "\n"
 
 
-def closures_json(params: DeltaParams = DEFAULT_PARAMS) -> str:
+def closures_json(params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM) -> str:
     """The loop closures URDF cannot express, as JSON (points in each link's frame, m)."""
-    _, _, closures = build_mechanism(params)
+    _, _, closures = build_mechanism(params, mechanism)
     data = {
-        "description": "Point-to-point loop closures of delta.urdf; points are in each link's frame (not COM frame).",
+        "description": f"Point-to-point loop closures of {FILE_NAMES[mechanism][0]}; "
+        "points are in each link's frame (not COM frame).",
         "closures": [
             {"name": c.name, "kind": c.kind, "link_a": c.link_a, "link_b": c.link_b}
             | (
@@ -319,26 +216,38 @@ def closures_json(params: DeltaParams = DEFAULT_PARAMS) -> str:
     return json.dumps(data, indent=2) + "\n"
 
 
-def write_description(out_dir: str | Path, params: DeltaParams = DEFAULT_PARAMS) -> tuple[Path, Path]:
-    """Write delta.urdf and delta_closures.json for ``params`` into ``out_dir``."""
+def write_description(
+    out_dir: str | Path, params: DeltaParams = DEFAULT_PARAMS, mechanism: str | None = None
+) -> tuple[Path, ...]:
+    """Write the URDF and closures file of ``mechanism`` (None: both mechanisms) into ``out_dir``;
+    returns the paths written (URDF, closures, ...)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    urdf, clos = out / URDF_NAME, out / CLOSURES_NAME
-    urdf.write_text(urdf_text(params))
-    clos.write_text(closures_json(params))
-    return urdf, clos
+    written: list[Path] = []
+    for mech in MECHANISMS if mechanism is None else (mechanism,):
+        urdf_name, clos_name = FILE_NAMES[mech]
+        urdf, clos = out / urdf_name, out / clos_name
+        urdf.write_text(urdf_text(params, mech))
+        clos.write_text(closures_json(params, mech))
+        written += [urdf, clos]
+    return tuple(written)
 
 
-def packaged_description() -> tuple[Path, list[dict]]:
-    """Path of the shipped default URDF and its closures (found with importlib.resources)."""
+def packaged_description(mechanism: str = DEFAULT_MECHANISM) -> tuple[Path, list[dict]]:
+    """Path of the shipped URDF of ``mechanism`` and its closures (found with importlib.resources)."""
+    if mechanism not in MECHANISMS:
+        raise DeltaInputError(f"mechanism must be one of {MECHANISMS}, got {mechanism!r}")
+    urdf_name, clos_name = FILE_NAMES[mechanism]
     pkg = resources.files("delta_gym.urdf")
-    urdf = pkg / URDF_NAME
-    closures = json.loads((pkg / CLOSURES_NAME).read_text())["closures"]
+    urdf = pkg / urdf_name
+    closures = json.loads((pkg / clos_name).read_text())["closures"]
     return Path(str(urdf)), closures
 
 
-def joint_positions(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> dict[str, np.ndarray]:
-    """Every joint's angle (rad) that puts the closed chain at disk angles ``alpha`` (..., 3)."""
+def joint_positions(
+    alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM
+) -> dict[str, np.ndarray]:
+    """Every joint's angle (rad) that puts the closed chain of ``mechanism`` at disk angles ``alpha`` (..., 3)."""
     alpha = as_vec3(alpha, "alpha")
     beta, gamma = passive_angles(alpha, params)
     theta = gamma - math.pi / 2
@@ -347,9 +256,12 @@ def joint_positions(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> d
         i = k + 1
         q[f"disk_{i}"] = alpha[..., k]
         q[f"b_{i}"] = beta[..., k] - alpha[..., k]
-        q[f"ua_{i}"] = theta[..., k]
-        q[f"ub_{i}"] = theta[..., k]
-        q[f"la_{i}"] = -theta[..., k]
+        if mechanism == "reduced":
+            q[f"bar_{i}"] = theta[..., k]
+        else:
+            q[f"ua_{i}"] = theta[..., k]
+            q[f"ub_{i}"] = theta[..., k]
+            q[f"la_{i}"] = -theta[..., k]
     pos = forward_kinematics(alpha, params)
     for k, axis in enumerate("xyz"):
         q[f"platform_{axis}"] = pos[..., k]
@@ -369,11 +281,13 @@ def _rpy(rpy: tuple[float, float, float]) -> np.ndarray:
     return _rot((0, 0, 1), np.array(y)) @ _rot((0, 1, 0), np.array(pch)) @ _rot((1, 0, 0), np.array(r))
 
 
-def link_frames(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def link_frames(
+    alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """World pose (position (..., 3), rotation (..., 3, 3)) of every link frame at ``alpha``,
     by forward kinematics of the tree with ``joint_positions``."""
-    links, joints, _ = build_mechanism(params)
-    q = joint_positions(alpha, params)
+    links, joints, _ = build_mechanism(params, mechanism)
+    q = joint_positions(alpha, params, mechanism)
     lead = np.shape(np.asarray(alpha))[:-1]
     frames = {"base": (np.zeros(lead + (3,)), np.broadcast_to(np.eye(3), lead + (3, 3)))}
     for j in joints:  # parents come before children in build order
@@ -388,10 +302,12 @@ def link_frames(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> dict[
     return frames
 
 
-def potential_energy_truth(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> np.ndarray:
+def potential_energy_truth(
+    alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM
+) -> np.ndarray:
     """U(alpha) (J) summed over every link's own mass at its own centre of mass."""
-    links, _, _ = build_mechanism(params)
-    frames = link_frames(alpha, params)
+    links, _, _ = build_mechanism(params, mechanism)
+    frames = link_frames(alpha, params, mechanism)
     u = 0.0
     for link in links:
         if link.mass_kg == 0:
@@ -402,7 +318,9 @@ def potential_energy_truth(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAM
     return np.asarray(u)
 
 
-def gravity_torque_truth(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, step_rad: float = 1e-6) -> np.ndarray:
+def gravity_torque_truth(
+    alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, step_rad: float = 1e-6, mechanism: str = DEFAULT_MECHANISM
+) -> np.ndarray:
     """dU/dalpha (N m, (..., 3)) of the full distributed-mass model: the disk torques that hold
     the mechanism still against gravity, in the compensator's sign convention. Central
     differences along each alpha_i of ``potential_energy_truth`` (closed chain re-solved each time)."""
@@ -412,8 +330,8 @@ def gravity_torque_truth(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS,
     for e in np.eye(3):
         cols.append(
             (
-                potential_energy_truth(alpha + step_rad * e, params)
-                - potential_energy_truth(alpha - step_rad * e, params)
+                potential_energy_truth(alpha + step_rad * e, params, mechanism)
+                - potential_energy_truth(alpha - step_rad * e, params, mechanism)
             )
             / (2 * step_rad)
         )

@@ -21,7 +21,6 @@ there, as on a real device. The loop knows nothing of Gymnasium, of the operator
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -43,23 +42,38 @@ class ForceField(Protocol):
     def force(self, position_m: np.ndarray, velocity_mps: np.ndarray) -> np.ndarray: ...
 
 
-@dataclass(slots=True)
 class ServoState:
     """What the device controller knows after its latest reading (SI units, base frame).
 
-    Updated in place every tick; copy what you keep."""
+    A live view of its ``ServoLoop``: every attribute is read from the loop's current values (the
+    loop itself runs on plain floats), as a new (3,) array; keep what you read, it does not change.
 
-    time_s: float
-    alpha_rad: np.ndarray  # encoder angles
-    alpha_dot_radps: np.ndarray  # velocity estimate
-    alpha_ddot_radps2: np.ndarray  # acceleration estimate
-    handle_pos_m: np.ndarray  # FK of the encoder angles
-    handle_vel_mps: np.ndarray  # velocity estimate of the FK
-    f_des_n: np.ndarray  # force the virtual world renders (on the operator's hand)
-    compensator_torque_nm: np.ndarray
-    residual_torque_nm: np.ndarray  # the held control-rate residual
-    law_torque_nm: np.ndarray  # the 1 kHz residual law's share of the command
-    command_torque_nm: np.ndarray  # what the next tick sends to the drive
+    Attributes: ``time_s``; ``alpha_rad`` (encoder angles), ``alpha_dot_radps``,
+    ``alpha_ddot_radps2`` (velocity and acceleration estimates); ``handle_pos_m`` (FK of the encoder
+    angles), ``handle_vel_mps`` (its velocity estimate); ``f_des_n`` (the force the virtual world
+    renders on the operator's hand); ``compensator_torque_nm``; ``residual_torque_nm`` (the held
+    control-rate residual); ``law_torque_nm`` (the 1 kHz residual law's share); ``command_torque_nm``
+    (what the next tick sends to the drive)."""
+
+    __slots__ = ("_loop",)
+
+    def __init__(self, loop: ServoLoop) -> None:
+        self._loop = loop
+
+    @property
+    def time_s(self) -> float:
+        return self._loop.sim.time_s if self._loop._read_once else 0.0
+
+    alpha_rad = property(lambda self: np.array(self._loop._enc))
+    alpha_dot_radps = property(lambda self: np.array(self._loop._ad))
+    alpha_ddot_radps2 = property(lambda self: np.array(self._loop._add))
+    handle_pos_m = property(lambda self: np.array(self._loop._pos))
+    handle_vel_mps = property(lambda self: np.array(self._loop._pv))
+    f_des_n = property(lambda self: np.array(self._loop._fdes))
+    compensator_torque_nm = property(lambda self: np.array(self._loop._comp))
+    residual_torque_nm = property(lambda self: np.array(self._loop._res))
+    law_torque_nm = property(lambda self: np.array(self._loop._law))
+    command_torque_nm = property(lambda self: np.array(self._loop._cmd))
 
 
 class ResidualLaw(Protocol):
@@ -71,11 +85,13 @@ class ResidualLaw(Protocol):
 
 
 class VelocityEstimator:
-    """Backward difference of a quantised signal through a first-order low-pass (cutoff in Hz)."""
+    """Backward difference of a quantised signal through a first-order low-pass (cutoff in Hz).
+
+    The array form of the estimator that ``ServoLoop`` runs on floats (the same arithmetic)."""
 
     def __init__(self, dt_s: float, cutoff_hz: float) -> None:
         self.dt_s = dt_s
-        self.gain = 1.0 - math.exp(-2 * math.pi * cutoff_hz * dt_s)
+        self.gain = low_pass_gain(dt_s, cutoff_hz)
         self.prev = np.zeros(3)
         self.value = np.zeros(3)
 
@@ -90,16 +106,28 @@ class VelocityEstimator:
         return self.value
 
 
-def encoder_fk(alpha: np.ndarray, params: DeltaParams) -> np.ndarray:
+def low_pass_gain(dt_s: float, cutoff_hz: float) -> float:
+    """Gain of a first-order discrete low-pass at ``cutoff_hz`` sampled every ``dt_s``."""
+    return 1.0 - math.exp(-2 * math.pi * cutoff_hz * dt_s)
+
+
+def encoder_fk(alpha, params: DeltaParams) -> np.ndarray:
     """Handle position (m) of three disk angles: the scalar closed-form FK (a few microseconds)."""
-    ca = [math.cos(alpha[0]), math.cos(alpha[1]), math.cos(alpha[2])]
-    sa = [math.sin(alpha[0]), math.sin(alpha[1]), math.sin(alpha[2])]
-    (x, y, z), _, _ = fk_components(ca, sa, params, math)
-    return np.array([x, y, z])
+    return np.array(encoder_fk_floats(float(alpha[0]), float(alpha[1]), float(alpha[2]), params))
+
+
+def encoder_fk_floats(a0: float, a1: float, a2: float, params: DeltaParams) -> tuple[float, float, float]:
+    """``encoder_fk`` on three floats, returning three floats."""
+    cos, sin = math.cos, math.sin
+    (x, y, z), _, _ = fk_components([cos(a0), cos(a1), cos(a2)], [sin(a0), sin(a1), sin(a2)], params, math)
+    return (x, y, z)
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 class ServoLoop:
-    """The device controller around one ``DeltaSim`` (see the module docstring).
+    """The device controller around one ``DeltaSim`` (see the module docstring), on plain floats.
 
     Args:
         sim: the device; one tick is one of its physics steps (the servo rate is its physics rate).
@@ -120,61 +148,91 @@ class ServoLoop:
         self.compensator = compensator
         self.residual_law = residual_law
         dt = sim.dt_s
-        self.alpha_filter = VelocityEstimator(dt, velocity_cutoff_hz)
-        self.pos_filter = VelocityEstimator(dt, velocity_cutoff_hz)
-        self.accel_filter = VelocityEstimator(dt, accel_cutoff_hz)
+        self._gv = low_pass_gain(dt, velocity_cutoff_hz)
+        self._ga = low_pass_gain(dt, accel_cutoff_hz)
         self.force_field: ForceField | None = None
-        zero = np.zeros(3)
-        self.state = ServoState(0.0, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero)
+        self._read_once = False
+        self._enc = self._enc_prev = self._ad = self._ad_prev = self._add = _ZERO3
+        self._pos = self._pos_prev = self._pv = self._fdes = _ZERO3
+        self._comp = self._res = self._law = self._cmd = _ZERO3
+        self.state = ServoState(self)
 
     @property
     def dt_s(self) -> float:
         return self.sim.dt_s
 
+    # -- float views for inner loops
+    @property
+    def f_des_floats(self) -> tuple[float, float, float]:
+        """F_des (N) of the latest reading, three floats."""
+        return self._fdes
+
+    @property
+    def command_floats(self) -> tuple[float, float, float]:
+        return self._cmd
+
     def reset(self, force_field: ForceField | None = None) -> ServoState:
         """Start from the device's current (just reset) state: filters at rest, no residual.
         ``force_field`` renders F_des from now on (None: F_des = 0)."""
         self.force_field = force_field
-        self.accel_filter.reset(np.zeros(3))
-        a = self.sim.encoder_alpha_rad()
-        self.alpha_filter.reset(a)
-        self.pos_filter.reset(encoder_fk(a, self.sim.params))
-        self.state.residual_torque_nm = np.zeros(3)
-        self.state.law_torque_nm = np.zeros(3)
+        a = self.sim.encoder_floats()
+        self._enc_prev = a
+        self._pos_prev = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
+        self._ad = self._ad_prev = self._add = self._pv = _ZERO3
+        self._res = self._law = _ZERO3
         if self.residual_law is not None:
             self.residual_law.reset()
         self._sense()
+        self._read_once = True
         return self.state
 
-    def set_residual(self, torque_nm: np.ndarray) -> None:
-        """Hold ``torque_nm`` (3,) as the control-rate residual from the next tick on."""
-        s = self.state
-        s.residual_torque_nm = torque_nm
-        s.command_torque_nm = self._command()
+    def set_residual(self, torque_nm) -> None:
+        """Hold ``torque_nm`` (3 values, N m) as the control-rate residual from the next tick on."""
+        self._res = (float(torque_nm[0]), float(torque_nm[1]), float(torque_nm[2]))
+        self._command()
 
     def tick(self) -> None:
         """Command the drive, step the device once, read it and compute the next command."""
-        self.sim.step_fast(self.state.command_torque_nm)
+        self.sim.step_fast(self._cmd)
         self._sense()
 
-    def _command(self) -> np.ndarray:
-        s = self.state
-        tau = s.compensator_torque_nm + s.residual_torque_nm
-        return tau if self.residual_law is None else tau + s.law_torque_nm
+    def _command(self) -> None:
+        c, r = self._comp, self._res
+        if self.residual_law is None:
+            self._cmd = (c[0] + r[0], c[1] + r[1], c[2] + r[2])
+        else:
+            w = self._law
+            self._cmd = (c[0] + r[0] + w[0], c[1] + r[1] + w[1], c[2] + r[2] + w[2])
 
     def _sense(self) -> None:
-        s, sim = self.state, self.sim
-        a = sim.encoder_alpha_rad()
-        pos = encoder_fk(a, sim.params)
-        s.time_s = sim.time_s
-        s.alpha_rad = a
-        s.alpha_dot_radps = self.alpha_filter.update(a)
-        s.alpha_ddot_radps2 = self.accel_filter.update(s.alpha_dot_radps)
-        s.handle_pos_m = pos
-        s.handle_vel_mps = self.pos_filter.update(pos)
+        sim = self.sim
+        dt = sim.dt_s
+        gv, ga = self._gv, self._ga
+        a = sim.encoder_floats()
+        ca, sa = [math.cos(a[0]), math.cos(a[1]), math.cos(a[2])], [math.sin(a[0]), math.sin(a[1]), math.sin(a[2])]
+        comp = self.compensator
+        (x, y, z), disc, det2 = fk_components(ca, sa, sim.params, math)
+        # Backward differences through first-order low-passes (the arithmetic of VelocityEstimator).
+        p, v = self._enc_prev, self._ad
+        ad = tuple(v[i] + gv * ((a[i] - p[i]) / dt - v[i]) for i in range(3))
+        p, v = self._ad_prev, self._add
+        self._add = tuple(v[i] + ga * ((ad[i] - p[i]) / dt - v[i]) for i in range(3))
+        pos = (x, y, z)
+        p, v = self._pos_prev, self._pv
+        pv = tuple(v[i] + gv * ((pos[i] - p[i]) / dt - v[i]) for i in range(3))
+        self._enc = self._enc_prev = a
+        self._ad = self._ad_prev = ad
+        self._pos = self._pos_prev = pos
+        self._pv = pv
         field = self.force_field
-        s.f_des_n = field.force(pos, s.handle_vel_mps) if field is not None else np.zeros(3)
-        s.compensator_torque_nm = self.compensator.torque(a, s.f_des_n)
+        if field is None:
+            f = _ZERO3
+        else:
+            fa = field.force(np.array(pos), np.array(pv))
+            f = (float(fa[0]), float(fa[1]), float(fa[2]))
+        self._fdes = f
+        self._comp = comp.torque_floats(ca, sa, (x, y, z), disc, det2, f)
         if self.residual_law is not None:
-            s.law_torque_nm = np.asarray(self.residual_law.torque(s), dtype=float)
-        s.command_torque_nm = self._command()
+            law = np.asarray(self.residual_law.torque(self.state), dtype=float)
+            self._law = (float(law[0]), float(law[1]), float(law[2]))
+        self._command()

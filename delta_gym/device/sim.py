@@ -1,21 +1,31 @@
 """PyBullet simulation of the closed-chain delta with its capstan drive, friction and encoders.
 
-``DeltaSim`` owns one physics client. It loads the URDF spanning tree once, closes the loops with
-point-to-point constraints from the closures file, switches off default motors, damping and the
-joint speed clamp, and steps physics at ``physics_hz`` with disk torques that pass through the
-drive model (saturation, friction, optional cable compliance). It knows nothing of Gymnasium.
+``DeltaSim`` owns one physics client. It loads the URDF spanning tree of its mechanism once (the
+reduced tree by default, ``mechanism="full"`` for every parallelogram link; see
+``delta_gym.device.description``), closes the loops from the closures file, switches off default
+motors, damping and the joint speed clamp, and steps physics at ``physics_hz`` with disk torques that
+pass through the drive model (saturation, friction, optional cable compliance). It knows nothing of
+Gymnasium. The per-step path (``step_fast``) runs on plain floats.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 from numpy.typing import ArrayLike
 
-from delta_gym.device.description import joint_positions, packaged_description, write_description
+from delta_gym.device.description import (
+    DEFAULT_MECHANISM,
+    FILE_NAMES,
+    MECHANISMS,
+    joint_positions,
+    packaged_description,
+    write_description,
+)
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
 from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
 from delta_gym.model.kinematics import fk_components, forward_kinematics
@@ -27,15 +37,35 @@ from delta_gym.model.statics import GravityCompensator, LumpedMasses
 class SolverSettings:
     """PyBullet constraint-solver settings; the trade-off of accuracy against speed is measured by
     ``delta-gym bench-sim``. ``erp`` is the global error reduction of the point-to-point closures,
-    ``gear_erp`` that of the parallelogram gears. The defaults are the cheapest measured setting
-    that keeps the loop-closure error under 0.01 mm with margin during 4 s of fast reaches at up to
-    0.7 m/s (max 0.004 mm at 25 iterations with 4 inner; 0.010 mm at 20, 0.034 mm at 10)."""
+    ``gear_erp`` that of the parallelogram gears (full tree only). ``residual_threshold`` is
+    PyBullet's ``solverResidualThreshold``, the solver's early exit (None: PyBullet's default,
+    1e-7; 0: off, a fixed number of sweeps per step).
+
+    The class defaults are the full tree's: the cheapest measured setting that keeps the loop-closure
+    error under 0.01 mm with margin during 4 s of fast reaches at up to 0.7 m/s (max 0.004 mm at 25
+    iterations with 4 inner; 0.010 mm at 20, 0.034 mm at 10). ``for_mechanism`` gives each
+    mechanism's default; the reduced tree's is ``REDUCED_SOLVER``."""
 
     iterations: int = 25
     inner_iterations: int = 4
     erp: float = 0.8
     closure_max_force_n: float = 1e5
     gear_erp: float = 0.8
+    residual_threshold: float | None = None
+
+    @staticmethod
+    def for_mechanism(mechanism: str) -> SolverSettings:
+        """The default settings of ``mechanism`` ("reduced" or "full")."""
+        if mechanism not in MECHANISMS:
+            raise DeltaInputError(f"mechanism must be one of {MECHANISMS}, got {mechanism!r}")
+        return REDUCED_SOLVER if mechanism == "reduced" else SolverSettings()
+
+
+#: The reduced tree's default: the early exit off (fixed work per step, so the one-step response is
+#: linear in the torque), few outer iterations with many inner sweeps (they converge faster than
+#: outer iterations at the same number of sweeps). Measured by ``delta-gym bench-sim`` and
+#: ``delta-gym validate`` (see docs/fast-device.md).
+REDUCED_SOLVER = SolverSettings(iterations=2, inner_iterations=8, residual_threshold=0.0)
 
 
 @dataclass
@@ -62,6 +92,8 @@ class DeltaSim:
         gui: open PyBullet's GUI instead of DIRECT.
         solver: constraint solver settings.
         closure_tol_m: largest tolerated loop-closure error before SimulationError.
+        urdf_dir: where to write the generated description for non-default ``params``.
+        mechanism: "reduced" (default: one body per bar pair) or "full" (every parallelogram link).
     """
 
     def __init__(
@@ -73,12 +105,16 @@ class DeltaSim:
         solver: SolverSettings | None = None,
         closure_tol_m: float = 1e-3,
         urdf_dir: str | None = None,
+        mechanism: str = DEFAULT_MECHANISM,
     ) -> None:
         if not (math.isfinite(physics_hz) and physics_hz > 0):
             raise DeltaInputError(f"physics_hz must be positive, got {physics_hz}")
+        if mechanism not in MECHANISMS:
+            raise DeltaInputError(f"mechanism must be one of {MECHANISMS}, got {mechanism!r}")
+        self.mechanism = mechanism
         self.params = params
         self.drive = drive if drive is not None else DriveParams()
-        self.solver = solver if solver is not None else SolverSettings()
+        self.solver = solver if solver is not None else SolverSettings.for_mechanism(mechanism)
         self.dt_s = 1.0 / physics_hz
         self.closure_tol_m = closure_tol_m
         self.client_id = pb.connect(pb.GUI if gui else pb.DIRECT)
@@ -94,6 +130,8 @@ class DeltaSim:
             deterministicOverlappingPairs=1,
             physicsClientId=cid,
         )
+        if self.solver.residual_threshold is not None:
+            pb.setPhysicsEngineParameter(solverResidualThreshold=self.solver.residual_threshold, physicsClientId=cid)
         urdf_path, closures = self._description(urdf_dir)
         self.body_id = pb.loadURDF(
             str(urdf_path),
@@ -107,22 +145,23 @@ class DeltaSim:
         self.rotor = CableRotor(self.drive) if self.drive.cable_stiffness_nm_per_rad is not None else None
         self._setup_dynamics()
         self._close_loops(closures)
-        self._ext_force = np.zeros(3)
+        self._ext_force: tuple[float, float, float] | None = None
         self._time_s = 0.0
-        self._last_torque = np.zeros(3)
-        self._saturated = np.zeros(3, dtype=bool)
+        self._last_torque = (0.0, 0.0, 0.0)
+        self._saturated = (False, False, False)
         self.reset(np.zeros(3))
 
     # -- construction -------------------------------------------------------------------------
     def _description(self, urdf_dir: str | None):
         if urdf_dir is None and self.params == DEFAULT_PARAMS:
-            return packaged_description()
+            return packaged_description(self.mechanism)
         import json
         import tempfile
 
         out = urdf_dir or tempfile.mkdtemp(prefix="delta_gym_urdf_")
-        urdf, clos = write_description(out, self.params)
-        return urdf, json.loads(clos.read_text())["closures"]
+        write_description(out, self.params, self.mechanism)
+        urdf_name, clos_name = FILE_NAMES[self.mechanism]
+        return Path(out) / urdf_name, json.loads((Path(out) / clos_name).read_text())["closures"]
 
     def _index_links(self) -> None:
         cid = self.client_id
@@ -134,6 +173,9 @@ class DeltaSim:
             self.link_index[info[12].decode()] = j
         self.disk_joints = [self.joint_index[f"disk_{i}"] for i in (1, 2, 3)]
         self.platform_link = self.link_index["platform"]
+        # The platform's sliders: their joint positions and velocities are P and Pdot exactly (the
+        # platform frame and COM sit at P), so one getJointStates call reads the whole state.
+        self._read_joints = self.disk_joints + [self.joint_index[f"platform_{a}"] for a in "xyz"]
         self._com_offset = {
             name: np.array(pb.getDynamicsInfo(self.body_id, idx, physicsClientId=cid)[3]) if idx >= 0 else np.zeros(3)
             for name, idx in self.link_index.items()
@@ -157,7 +199,7 @@ class DeltaSim:
     def _link_group(self, name: str) -> str | None:
         if name.startswith("disk"):
             return "disk"
-        if name.startswith(("upper", "lower", "long")):
+        if name.startswith(("upper", "lower", "long", "bars")):
             return "bars"
         return "platform" if name == "platform" else None
 
@@ -171,6 +213,10 @@ class DeltaSim:
                 continue
             mass, inertia = self._nominal_dynamics[j]
             scale = self._mass_scales[group]
+            if name == "platform" and self.mechanism == "reduced":
+                # The reduced platform carries the three lower short links: they scale with the bars.
+                lower = 3 * self.params.short_link_mass_kg
+                scale = (scale * (mass - lower) + self._mass_scales["bars"] * lower) / mass
             inertia = [scale * v for v in inertia]
             if group == "disk" and rigid:
                 # A rigid cable: the rotor's reflected inertia rides on the disk's axis.
@@ -251,14 +297,14 @@ class DeltaSim:
         passive joints then moving consistently)."""
         alpha = as_vec3(alpha, "alpha").reshape(3)
         forward_kinematics(alpha, self.params)  # raises on unreachable
-        q = joint_positions(alpha, self.params)
+        q = joint_positions(alpha, self.params, self.mechanism)
         qd = {name: 0.0 for name in q}
         if alpha_dot is not None:
             alpha_dot = as_vec3(alpha_dot, "alpha_dot").reshape(3)
             h = 1e-7
             qp, qm = (
-                joint_positions(alpha + h * alpha_dot, self.params),
-                joint_positions(alpha - h * alpha_dot, self.params),
+                joint_positions(alpha + h * alpha_dot, self.params, self.mechanism),
+                joint_positions(alpha - h * alpha_dot, self.params, self.mechanism),
             )
             qd = {name: float((qp[name] - qm[name]) / (2 * h)) for name in q}
         cid = self.client_id
@@ -266,36 +312,32 @@ class DeltaSim:
             pb.resetJointState(self.body_id, self.joint_index[name], float(value), qd[name], physicsClientId=cid)
         if self.rotor is not None:
             self.rotor.reset(alpha, np.zeros(3) if alpha_dot is None else alpha_dot)
-        self._ext_force = np.zeros(3)
+        self._ext_force = None
         self._time_s = 0.0
-        self._last_torque = np.zeros(3)
-        self._saturated = np.zeros(3, dtype=bool)
+        self._last_torque = (0.0, 0.0, 0.0)
+        self._saturated = (False, False, False)
         self._read()
         return self.state
 
     def _read(self) -> None:
-        cid = self.client_id
-        js = pb.getJointStates(self.body_id, self.disk_joints, physicsClientId=cid)
-        self._alpha = np.array([js[0][0], js[1][0], js[2][0]])
-        self._alpha_dot = np.array([js[0][1], js[1][1], js[2][1]])
-        ls = pb.getLinkState(
-            self.body_id, self.platform_link, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid
-        )
-        self._pos = np.array(ls[0])
-        self._vel = np.array(ls[6])
+        js = pb.getJointStates(self.body_id, self._read_joints, physicsClientId=self.client_id)
+        self._a = (js[0][0], js[1][0], js[2][0])
+        self._ad = (js[0][1], js[1][1], js[2][1])
+        self._p = (js[3][0], js[4][0], js[5][0])
+        self._v = (js[3][1], js[4][1], js[5][1])
 
     @property
     def state(self) -> SimState:
-        motor_side = self._alpha if self.rotor is None else self.rotor.theta
+        motor_side = self.alpha_rad if self.rotor is None else self.rotor.theta
         return SimState(
             time_s=self._time_s,
-            alpha_rad=self._alpha.copy(),
-            alpha_dot_radps=self._alpha_dot.copy(),
+            alpha_rad=self.alpha_rad,
+            alpha_dot_radps=self.alpha_dot_radps,
             encoder_alpha_rad=self.encoders.read(motor_side),
-            handle_pos_m=self._pos.copy(),
-            handle_vel_mps=self._vel.copy(),
-            joint_torque_nm=self._last_torque.copy(),
-            saturated=self._saturated.copy(),
+            handle_pos_m=self.handle_pos_m,
+            handle_vel_mps=self.handle_vel_mps,
+            joint_torque_nm=np.array(self._last_torque),
+            saturated=self.saturated,
         )
 
     @property
@@ -304,34 +346,70 @@ class DeltaSim:
 
     @property
     def alpha_rad(self) -> np.ndarray:
-        return self._alpha
+        """True disk angles (rad), a new (3,) array (``alpha_floats`` for the floats)."""
+        return np.array(self._a)
 
     @property
     def saturated(self) -> np.ndarray:
         """Per joint: the last step's command was clipped at the drive's limit."""
-        return self._saturated
+        return np.array(self._saturated, dtype=bool)
+
+    @property
+    def any_saturated(self) -> bool:
+        """The last step clipped at least one command."""
+        s = self._saturated
+        return s[0] or s[1] or s[2]
 
     @property
     def alpha_dot_radps(self) -> np.ndarray:
-        return self._alpha_dot
+        return np.array(self._ad)
 
     @property
     def handle_pos_m(self) -> np.ndarray:
-        return self._pos
+        return np.array(self._p)
 
     @property
     def handle_vel_mps(self) -> np.ndarray:
-        return self._vel
+        return np.array(self._v)
+
+    @property
+    def alpha_floats(self) -> tuple[float, float, float]:
+        """True disk angles (rad) as three floats."""
+        return self._a
+
+    @property
+    def alpha_dot_floats(self) -> tuple[float, float, float]:
+        return self._ad
+
+    @property
+    def handle_pos_floats(self) -> tuple[float, float, float]:
+        """Handle position (m) as three floats."""
+        return self._p
+
+    @property
+    def handle_vel_floats(self) -> tuple[float, float, float]:
+        return self._v
 
     def encoder_alpha_rad(self) -> np.ndarray:
         """Disk angles as the encoders report them now (rad)."""
-        return self.encoders.read(self._alpha if self.rotor is None else self.rotor.theta)
+        return self.encoders.read(self.alpha_rad if self.rotor is None else self.rotor.theta)
+
+    def encoder_floats(self) -> tuple[float, float, float]:
+        """``encoder_alpha_rad`` as three floats (the servo loop's path)."""
+        res = self.encoders.res
+        a = self._a if self.rotor is None else self.rotor.theta.tolist()
+        floor = math.floor
+        return (floor(a[0] / res) * res, floor(a[1] / res) * res, floor(a[2] / res) * res)
 
     # -- stepping -----------------------------------------------------------------------------
     def apply_handle_force(self, force_n: ArrayLike) -> None:
         """An external force (N, base frame) on the handle point P during the next step only."""
         f = as_vec3(force_n, "force_n").reshape(3)
-        self._ext_force = f
+        self._ext_force = (float(f[0]), float(f[1]), float(f[2]))
+
+    def apply_handle_force_floats(self, fx: float, fy: float, fz: float) -> None:
+        """``apply_handle_force`` without checks, on three floats."""
+        self._ext_force = (fx, fy, fz)
 
     def step(self, joint_torque_nm: ArrayLike) -> SimState:
         """One physics step with commanded disk torques (N m, at the disks)."""
@@ -341,30 +419,35 @@ class DeltaSim:
         self.step_fast(tau)
         return self.state
 
-    def step_fast(self, tau: np.ndarray) -> None:
-        """``step`` without input checks or a state copy, for the inner loop of envs and benchmarks;
-        read ``alpha_rad``, ``handle_pos_m`` etc. afterwards."""
-        cid, body = self.client_id, self.body_id
+    def step_fast(self, tau) -> None:
+        """``step`` without input checks or a state copy, for the inner loop of envs and benchmarks:
+        ``tau`` is any sequence of three floats (N m). Read ``alpha_floats``, ``handle_pos_floats``
+        (or the array properties) afterwards."""
         lim = self.drive.joint_torque_limit_nm
-        delivered = np.minimum(np.maximum(tau, -lim), lim)
-        self._saturated = delivered != tau
-        self._last_torque = delivered
+        t0, t1, t2 = float(tau[0]), float(tau[1]), float(tau[2])
+        d0 = lim if t0 > lim else (-lim if t0 < -lim else t0)
+        d1 = lim if t1 > lim else (-lim if t1 < -lim else t1)
+        d2 = lim if t2 > lim else (-lim if t2 < -lim else t2)
+        self._saturated = (d0 != t0, d1 != t1, d2 != t2)
+        self._last_torque = (d0, d1, d2)
+        ad = self._ad
         if self.rotor is None:
-            applied = delivered - self.drive.joint_viscous_nms * self._alpha_dot
+            c = self.drive.joint_viscous_nms
+            applied = [d0 - c * ad[0], d1 - c * ad[1], d2 - c * ad[2]]
         else:
-            applied = self.rotor.cable_torque(self._alpha, self._alpha_dot)
+            alpha, alpha_dot, delivered = np.array(self._a), np.array(ad), np.array(self._last_torque)
+            torque = self.rotor.cable_torque(alpha, alpha_dot)
             if self.drive.friction:
-                applied = applied - self.drive.bearing_viscous_nms * self._alpha_dot
-            self.rotor.step(delivered, self._alpha, self._alpha_dot, self.dt_s)
-        pb.setJointMotorControlArray(
-            body, self.disk_joints, pb.TORQUE_CONTROL, forces=applied.tolist(), physicsClientId=cid
-        )
+                torque = torque - self.drive.bearing_viscous_nms * alpha_dot
+            self.rotor.step(delivered, alpha, alpha_dot, self.dt_s)
+            applied = torque.tolist()
+        cid, body = self.client_id, self.body_id
+        pb.setJointMotorControlArray(body, self.disk_joints, pb.TORQUE_CONTROL, forces=applied, physicsClientId=cid)
         f = self._ext_force
-        if f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0:
-            pb.applyExternalForce(
-                body, self.platform_link, f.tolist(), self._pos.tolist(), pb.WORLD_FRAME, physicsClientId=cid
-            )
-            self._ext_force = np.zeros(3)
+        if f is not None:
+            if f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0:
+                pb.applyExternalForce(body, self.platform_link, f, self._p, pb.WORLD_FRAME, physicsClientId=cid)
+            self._ext_force = None
         pb.stepSimulation(physicsClientId=cid)
         self._time_s += self.dt_s
         self._read()
@@ -372,26 +455,24 @@ class DeltaSim:
 
     def closure_error_m(self) -> float:
         """Distance between the simulated handle and the FK of the simulated disk angles (m)."""
-        a = self._alpha
-        (x, y, z), disc, _ = fk_components(
-            [math.cos(a[0]), math.cos(a[1]), math.cos(a[2])],
-            [math.sin(a[0]), math.sin(a[1]), math.sin(a[2])],
-            self.params,
-            math,
-        )
+        a0, a1, a2 = self._a
+        cos, sin = math.cos, math.sin
+        (x, y, z), disc, _ = fk_components([cos(a0), cos(a1), cos(a2)], [sin(a0), sin(a1), sin(a2)], self.params, math)
         if disc < 0:
             return math.inf
-        p = self._pos
+        p = self._p
         return math.sqrt((p[0] - x) ** 2 + (p[1] - y) ** 2 + (p[2] - z) ** 2)
 
     def _check(self) -> None:
-        if not (np.isfinite(self._alpha).all() and np.isfinite(self._pos).all() and np.isfinite(self._vel).all()):
+        a, p, v = self._a, self._p, self._v
+        # x - x == 0 exactly for finite x and is NaN for inf or NaN: one test for all nine values
+        if (a[0] + a[1] + a[2] + p[0] + p[1] + p[2] + v[0] + v[1] + v[2]) * 0.0 != 0.0:
             raise SimulationError(f"simulation produced NaN at t = {self._time_s:.4f} s")
         err = self.closure_error_m()
         if err > self.closure_tol_m:
             raise SimulationError(
                 f"loop closure error {err * 1e3:.3f} mm exceeds {self.closure_tol_m * 1e3:.3f} mm at "
-                f"t = {self._time_s:.4f} s (alpha = {np.round(self._alpha, 4).tolist()} rad)"
+                f"t = {self._time_s:.4f} s (alpha = {np.round(self.alpha_rad, 4).tolist()} rad)"
             )
 
     # -- models and snapshots -----------------------------------------------------------------

@@ -27,6 +27,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
@@ -61,6 +62,7 @@ class DeltaHapticEnv(gym.Env):
         operator: False releases the handle (no hand force): for drift measurements.
         velocity_cutoff_hz, accel_cutoff_hz: the servo loop's estimators.
         params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver.
+        mechanism: the device's spanning tree, "reduced" (default) or "full" (``DeltaSim``).
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
         task_kwargs: keyword arguments of the named task.
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``).
@@ -90,6 +92,7 @@ class DeltaHapticEnv(gym.Env):
         drive: DriveParams | None = None,
         arm: ArmParams = DEFAULT_ARM,
         solver: SolverSettings | None = None,
+        mechanism: str = DEFAULT_MECHANISM,
         calibration: str | None = None,
         task_kwargs: dict | None = None,
         residual_law: ResidualLaw | None = None,
@@ -122,7 +125,9 @@ class DeltaHapticEnv(gym.Env):
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.task = task if isinstance(task, Task) else TASKS[task](params, **(task_kwargs or {}))
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
-        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=render_mode == "human", solver=solver)
+        self.sim = DeltaSim(
+            params, self.nominal_drive, physics_hz, gui=render_mode == "human", solver=solver, mechanism=mechanism
+        )
         self.servo = ServoLoop(
             self.sim,
             make_compensator(compensator, params, calibration),
@@ -187,34 +192,38 @@ class DeltaHapticEnv(gym.Env):
         sim, hand, servo, dt = self.sim, self.hand, self.servo, self.dt_s
         servo.set_residual(residual)
         state = servo.state
+        operator, world_active = self.operator, self._world_active
         err_sq = contact_sq = peak = 0.0
         contact_steps = 0
         saturated = False
         failure = None
-        f_felt = np.zeros(3)
+        f_hand = (0.0, 0.0, 0.0)
         try:
+            # The 1 kHz loop on plain floats: hand, servo tick (device step included), force error.
             for _ in range(self.n_substeps):
-                f_des = state.f_des_n
-                f_hand = hand.step(dt, sim.handle_pos_m, sim.handle_vel_mps) if self.operator else np.zeros(3)
-                if self.operator:
-                    sim.apply_handle_force(f_hand)
+                fd = servo.f_des_floats
+                if operator:
+                    f_hand = hand.step_floats(dt, sim.handle_pos_floats, sim.handle_vel_floats)
+                    sim.apply_handle_force_floats(f_hand[0], f_hand[1], f_hand[2])
                 servo.tick()
-                saturated |= bool(sim.saturated.any())
-                f_felt = -f_hand
-                e = f_felt - f_des
-                e2 = float(e @ e)
+                if sim.any_saturated:
+                    saturated = True
+                e0, e1, e2 = -f_hand[0] - fd[0], -f_hand[1] - fd[1], -f_hand[2] - fd[2]
+                e2 = e0 * e0 + e1 * e1 + e2 * e2
                 err_sq += e2
-                if self._world_active and f_des.any():
+                if world_active and (fd[0] != 0.0 or fd[1] != 0.0 or fd[2] != 0.0):
                     contact_sq += e2
                     contact_steps += 1
-                peak = max(peak, e2)
-                self._hand_force = f_hand
+                if e2 > peak:
+                    peak = e2
         except SimulationError as exc:
             failure = f"simulation: {exc}"
+        self._hand_force = np.array(f_hand)
+        f_felt = -self._hand_force
         self._last_action = a
         mean_sq = err_sq / self.n_substeps
         if failure is None:
-            failure = workspace_failure(sim.alpha_rad, self.params)
+            failure = workspace_failure(sim.alpha_floats, self.params)
         terminated = failure is not None
         reward = self.reward.step(mean_sq, a, terminated)
         blown_up = failure is not None and failure.startswith("simulation")

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from delta_gym.model.kinematics import singularity_measures
+from delta_gym.model.kinematics import _COS_PHI_F, _SIN_PHI_F, fk_components
 from delta_gym.model.params import DeltaParams
 
 #: Travel beyond the joint limits that ends an episode (rad).
@@ -42,14 +42,77 @@ class Reward:
         return reward - self.failure_penalty if failed else reward
 
 
-def workspace_failure(alpha_rad: np.ndarray, params: DeltaParams) -> str | None:
+def workspace_failure(alpha_rad, params: DeltaParams) -> str | None:
     """Why the true device state ends the episode, or None: joints beyond their limits by more
     than OVERTRAVEL_RAD (the operator overshot a target near the edge), or a pose near a
-    singularity (J's condition number above MAX_CONDITION, or off the working branch)."""
-    a, p = alpha_rad, params
-    if (a < p.alpha_min_rad - OVERTRAVEL_RAD).any() or (a > p.alpha_max_rad + OVERTRAVEL_RAD).any():
-        return f"workspace: joint angles {np.round(np.rad2deg(a), 1).tolist()} deg beyond the joint limits"
-    m = singularity_measures(a, p)
-    if not (m["condition"] < MAX_CONDITION) or (m["vw"] <= 0).any():
-        return f"singularity: cond(J) = {float(m['condition']):.1f} at alpha = {np.round(a, 3).tolist()} rad"
+    singularity (J's condition number above MAX_CONDITION, or off the working branch).
+
+    On plain floats (``alpha_rad``: any three values): the decisions of ``singularity_measures``
+    (an SVD) from the closed-form eigenvalues of J^T J (``condition_floats``), in a few microseconds."""
+    a0, a1, a2 = float(alpha_rad[0]), float(alpha_rad[1]), float(alpha_rad[2])
+    lo, hi = params.alpha_min_rad - OVERTRAVEL_RAD, params.alpha_max_rad + OVERTRAVEL_RAD
+    if not (lo <= a0 <= hi and lo <= a1 <= hi and lo <= a2 <= hi):
+        deg = [round(math.degrees(v), 1) for v in (a0, a1, a2)]
+        return f"workspace: joint angles {deg} deg beyond the joint limits"
+    cond, vw_ok = condition_floats(a0, a1, a2, params)
+    if not (cond < MAX_CONDITION) or not vw_ok:
+        return f"singularity: cond(J) = {cond:.1f} at alpha = {[round(v, 3) for v in (a0, a1, a2)]} rad"
     return None
+
+
+def condition_floats(a0: float, a1: float, a2: float, params: DeltaParams) -> tuple[float, bool]:
+    """(cond(J), all v_i . w_i > 0) of one pose on floats; cond is inf where the FK fails or V is
+    singular (``jacobian_masked``'s test). J = V^-1 diag(v_i . w_i) has columns
+    (v_j x v_k) (v_i . w_i) / det V, so J^T J is a Gram matrix of three cross products; cond(J) is
+    the square root of the ratio of its extreme eigenvalues (trigonometric solution of the cubic)."""
+    cos, sin = math.cos, math.sin
+    ca, sa = (cos(a0), cos(a1), cos(a2)), (sin(a0), sin(a1), sin(a2))
+    (x, y, z), disc, det2 = fk_components(ca, sa, params, math)
+    if not (disc >= 0.0 and abs(det2) > 1e-12):
+        return math.inf, False
+    R, ab = params.disk_radius_m, params.base_radius_m - params.platform_radius_m
+    v = []
+    vw = []
+    for i in range(3):
+        rho = ab + R * ca[i]
+        vi = (x - R * sa[i], y + _SIN_PHI_F[i] * rho, z - _COS_PHI_F[i] * rho)
+        v.append(vi)
+        vw.append(vi[0] * R * ca[i] + vi[1] * _SIN_PHI_F[i] * R * sa[i] - vi[2] * _COS_PHI_F[i] * R * sa[i])
+    vw_ok = vw[0] > 0 and vw[1] > 0 and vw[2] > 0
+    cols = []
+    for i in range(3):
+        (ax, ay, az), (bx, by, bz) = v[(i + 1) % 3], v[(i + 2) % 3]
+        cols.append((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
+    det = v[0][0] * cols[0][0] + v[0][1] * cols[0][1] + v[0][2] * cols[0][2]
+    if not abs(det) > 1e-12 * params.bar_length_m**3:
+        return math.inf, vw_ok
+    # Gram matrix G_ij = (c_i . c_j) vw_i vw_j (the 1/det^2 scale cancels in the ratio)
+    c = [(cols[i][0] * vw[i], cols[i][1] * vw[i], cols[i][2] * vw[i]) for i in range(3)]
+
+    def dot(p, q):
+        return p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
+
+    g00, g11, g22, g01, g02, g12 = (
+        dot(c[0], c[0]),
+        dot(c[1], c[1]),
+        dot(c[2], c[2]),
+        dot(c[0], c[1]),
+        dot(c[0], c[2]),
+        dot(c[1], c[2]),
+    )
+    q = (g00 + g11 + g22) / 3.0
+    p1 = g01 * g01 + g02 * g02 + g12 * g12
+    d0, d1, d2 = g00 - q, g11 - q, g22 - q
+    p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
+    if p2 <= 1e-30 * q * q:
+        return 1.0, vw_ok
+    p = math.sqrt(p2 / 6.0)
+    # det(B) / 2 with B = (G - q I) / p
+    detb = d0 * (d1 * d2 - g12 * g12) - g01 * (g01 * d2 - g12 * g02) + g02 * (g01 * g12 - d1 * g02)
+    r = max(-1.0, min(1.0, detb / (2.0 * p**3)))
+    phi = math.acos(r) / 3.0
+    lam_max = q + 2.0 * p * math.cos(phi)
+    lam_min = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    if not lam_min > 0.0:
+        return math.inf, vw_ok
+    return math.sqrt(lam_max / lam_min), vw_ok

@@ -73,6 +73,7 @@ class GravityCompensator:
         self._g = params.gravity_mps2
         self._R = params.disk_radius_m
         self._ab = params.base_radius_m - params.platform_radius_m
+        self._det_tol = 1e-12 * params.bar_length_m**3
 
     def regressor(self, alpha: ArrayLike) -> np.ndarray:
         """Y(alpha) of shape (..., 3 joints, 3 params) with torque(alpha) = Y @ masses.as_array().
@@ -93,8 +94,13 @@ class GravityCompensator:
         J^T = diag(v_i . w_i) V^-T, and V^-T f = (c_i . f / det V) with c_1 = v_2 x v_3 and so on
         (Cramer), which avoids a batched solve.
         """
-        p = self.params
-        (x, y, z), disc, det2 = fk_components(ca, sa, p, xp)
+        xyz, disc, det2 = fk_components(ca, sa, self.params, xp)
+        out, det = self._jt_at(ca, sa, xyz, f)
+        return out, disc, det2, det
+
+    def _jt_at(self, ca, sa, xyz, f):
+        """J^T f with the FK already done (``xyz`` the handle position): (three values, det V)."""
+        x, y, z = xyz
         R, ab = self._R, self._ab
         v = []
         w = []
@@ -111,7 +117,41 @@ class GravityCompensator:
         for i in range(3):
             vw = v[i][0] * w[i][0] + v[i][1] * w[i][1] + v[i][2] * w[i][2]
             out.append(vw * (cross[i][0] * f[0] + cross[i][1] * f[1] + cross[i][2] * f[2]) / det)
-        return out, disc, det2, det
+        return out, det
+
+    def torque_floats(self, ca, sa, xyz, disc: float, det2: float, force=(0.0, 0.0, 0.0)) -> tuple[float, ...]:
+        """The scalar path for one pose, for the servo loop: cos and sin of the three disk angles
+        (sequences of floats), the FK already computed (``fk_components(ca, sa, params, math)``:
+        ``xyz``, ``disc``, ``det2``) and the handle force (three floats). No input checks beyond
+        reachability and singularity; returns three floats (N m). The same arithmetic as
+        ``torque`` on one pose."""
+        if disc < 0 or abs(det2) <= 1e-12:
+            raise UnreachablePoseError(f"GravityCompensator: alpha out of reach (cos {list(ca)}, sin {list(sa)})")
+        g = self._g
+        m = self.masses
+        f = (0.0 + force[0], 0.0 + force[1], g * m.lower_mass_kg + force[2])
+        out, det = self._jt_at(ca, sa, xyz, f)
+        if abs(det) < self._det_tol:
+            raise SingularPoseError("GravityCompensator: V is singular")
+        R, md, mu = self._R, m.disk_moment_kgm, m.upper_mass_kg
+        c0, c1, c2 = _COS_PHI_F
+        return (
+            g * c0 * (md * ca[0] - mu * R * sa[0]) + out[0],
+            g * c1 * (md * ca[1] - mu * R * sa[1]) + out[1],
+            g * c2 * (md * ca[2] - mu * R * sa[2]) + out[2],
+        )
+
+    def torque_scalar(self, a0: float, a1: float, a2: float, fx=0.0, fy=0.0, fz=0.0) -> tuple[float, ...]:
+        """``torque`` of one pose on plain floats (disk angles in rad, force in N), returning three
+        floats: a few microseconds, for inner loops. Raises like ``torque`` on unreachable,
+        singular or non-finite input."""
+        # x - x is 0.0 for every finite x and NaN for NaN or inf: one test for all six inputs
+        if (a0 - a0) + (a1 - a1) + (a2 - a2) + (fx - fx) + (fy - fy) + (fz - fz) != 0.0:
+            raise DeltaInputError(f"alpha and force must be finite, got {(a0, a1, a2)}, {(fx, fy, fz)}")
+        cos, sin = math.cos, math.sin
+        ca, sa = (cos(a0), cos(a1), cos(a2)), (sin(a0), sin(a1), sin(a2))
+        xyz, disc, det2 = fk_components(ca, sa, self.params, math)
+        return self.torque_floats(ca, sa, xyz, disc, det2, (fx, fy, fz))
 
     def _check(self, disc, det2, det) -> None:
         bad = (np.asarray(disc) < 0) | (np.abs(det2) <= 1e-12)
@@ -133,20 +173,12 @@ class GravityCompensator:
         a = [float(v) for v in alpha]
         if not all(math.isfinite(v) for v in a):
             raise DeltaInputError(f"alpha has NaN or infinite values: {alpha}")
-        f = [0.0, 0.0, self._g * self.masses.lower_mass_kg]
+        fa = [0.0, 0.0, 0.0]
         if force is not None:
             fa = [float(v) for v in np.asarray(force, dtype=float).reshape(-1)]
             if len(fa) != 3 or not all(math.isfinite(v) for v in fa):
                 raise DeltaInputError(f"force must be 3 finite values, got {force}")
-            f = [f[0] + fa[0], f[1] + fa[1], f[2] + fa[2]]
-        ca = [math.cos(v) for v in a]
-        sa = [math.sin(v) for v in a]
-        out, disc, det2, det = self._jt_components(ca, sa, f, math)
-        self._check(disc, det2, det)
-        m, g, R = self.masses, self._g, self._R
-        return np.array(
-            [g * _COS_PHI_F[i] * (m.disk_moment_kgm * ca[i] - m.upper_mass_kg * R * sa[i]) + out[i] for i in range(3)]
-        )
+        return np.array(self.torque_scalar(a[0], a[1], a[2], fa[0], fa[1], fa[2]))
 
     def torque(self, alpha: ArrayLike, force: ArrayLike | None = None) -> np.ndarray:
         """Motor torques T (N m, shape (..., 3)) of eq. (19): hold the device against gravity and

@@ -170,25 +170,38 @@ class OperatorHand:
         (evaluated at the start of the step, as a zero-order hold)."""
         if not dt_s > 0.0:
             raise DeltaInputError(f"dt_s must be positive, got {dt_s}")
-        motion = self._require_motion()
-        s, self._hint = motion.sample_floats(self._t, self._hint)
+        self._require_motion()
         p = np.asarray(handle_pos, dtype=float).ravel().tolist()
         v = np.asarray(handle_vel, dtype=float).ravel().tolist()
         if len(p) != 3 or len(v) != 3:
             raise DeltaInputError("handle_pos and handle_vel must have shape (3,)")
+        if not all(math.isfinite(x) for x in p + v):
+            raise DeltaInputError(f"OperatorHand.step: non-finite handle state {p}, {v}")
+        return np.array(self.step_floats(dt_s, p, v))
+
+    def step_floats(self, dt_s: float, p, v) -> tuple[float, float, float]:
+        """``step`` on plain floats for inner loops: ``p``, ``v`` are three floats each; no checks
+        (``reset`` must have been called, ``dt_s`` > 0); returns the grip force as three floats."""
+        s, self._hint = self._motion.sample_floats(self._t, self._hint)
         e, ed = self._e, self._ed
         kg, bg = self._kg, self._bg
-        f = [kg * (s[i] + e[i] - p[i]) + bg * (s[3 + i] + ed[i] - v[i]) for i in range(3)]
-        if not (math.isfinite(f[0]) and math.isfinite(f[1]) and math.isfinite(f[2])):
-            raise DeltaInputError(f"OperatorHand.step: non-finite handle state {p}, {v}")
+        f0 = kg * (s[0] + e[0] - p[0]) + bg * (s[3] + ed[0] - v[0])
+        f1 = kg * (s[1] + e[1] - p[1]) + bg * (s[4] + ed[1] - v[1])
+        f2 = kg * (s[2] + e[2] - p[2]) + bg * (s[5] + ed[2] - v[2])
         k, b, inv_m = self._k, self._b, 1.0 / self._m
-        for i in range(3):
-            edi = ed[i] + dt_s * (-b * ed[i] - k * e[i] - f[i]) * inv_m
-            ed[i] = edi
-            e[i] += dt_s * edi
+        edi = ed[0] + dt_s * (-b * ed[0] - k * e[0] - f0) * inv_m
+        ed[0] = edi
+        e[0] += dt_s * edi
+        edi = ed[1] + dt_s * (-b * ed[1] - k * e[1] - f1) * inv_m
+        ed[1] = edi
+        e[1] += dt_s * edi
+        edi = ed[2] + dt_s * (-b * ed[2] - k * e[2] - f2) * inv_m
+        ed[2] = edi
+        e[2] += dt_s * edi
         self._t += dt_s
-        self._f = (f[0], f[1], f[2])
-        return np.array(f)
+        f = (f0, f1, f2)
+        self._f = f
+        return f
 
     # -- state
     @property
