@@ -15,6 +15,8 @@ import pytest
 
 from delta_gym.device.description import (
     CLOSURES_NAME,
+    FILE_NAMES,
+    MECHANISMS,
     SLIDER_MASS_KG,
     URDF_NAME,
     build_mechanism,
@@ -23,6 +25,7 @@ from delta_gym.device.description import (
     joint_positions,
     link_frames,
     packaged_description,
+    tree_frames,
     urdf_text,
     write_description,
 )
@@ -54,9 +57,12 @@ def _urdf_coms(text: str) -> dict[str, np.ndarray]:
     }
 
 
-def test_committed_files_are_the_generated_defaults():
-    assert (REPO / "urdf" / URDF_NAME).read_text() == urdf_text()
-    assert (REPO / "urdf" / CLOSURES_NAME).read_text() == closures_json()
+@pytest.mark.parametrize("mechanism", MECHANISMS)
+def test_committed_files_are_the_generated_defaults(mechanism):
+    urdf_name, closures_name = FILE_NAMES[mechanism]
+    assert (REPO / "urdf" / urdf_name).read_text() == urdf_text(mechanism=mechanism)
+    assert (REPO / "urdf" / closures_name).read_text() == closures_json(mechanism=mechanism)
+    assert FILE_NAMES["full"] == (URDF_NAME, CLOSURES_NAME)
 
 
 def test_write_description_writes_the_generated_files(tmp_path):
@@ -85,6 +91,23 @@ def test_urdf_masses_match_table_2():
     assert len(masses) == 19  # base + 18 moving links
 
 
+def test_reduced_urdf_masses_sum_the_parts():
+    masses = _urdf_masses((REPO / "urdf" / FILE_NAMES["reduced"][0]).read_text())
+    for i in (1, 2, 3):
+        assert masses[f"disk_{i}"] == pytest.approx(TABLE2["disk"], abs=1e-12)
+        assert masses[f"bars_{i}"] == pytest.approx(2 * TABLE2["long"], abs=1e-12)  # both bars
+        assert masses[f"upper_{i}"] == pytest.approx(TABLE2["short"], abs=1e-12)
+    assert masses["platform"] == pytest.approx(TABLE2["platform"] + 3 * TABLE2["short"], abs=1e-12)
+    device = sum(m for name, m in masses.items() if not name.startswith("slider"))
+    assert device == pytest.approx(DEFAULT_PARAMS.total_mass_kg, abs=1e-12)
+    assert len(masses) == 13  # base + 12 moving links: 12 DOF
+    links, joints, closures = build_mechanism(mechanism="reduced")
+    assert len(joints) == 12 and len(closures) == 3 and all(c.kind == "point" for c in closures)
+    coms = _urdf_coms((REPO / "urdf" / FILE_NAMES["reduced"][0]).read_text())
+    for i in (1, 2, 3):  # the bar pair's centre of mass is the middle of the centre line B_i C_i
+        assert np.allclose(coms[f"bars_{i}"], [0, 0, DEFAULT_PARAMS.bar_length_m / 2], atol=1e-12)
+
+
 def test_disk_centroid_at_4r_over_3pi():
     coms = _urdf_coms((REPO / "urdf" / URDF_NAME).read_text())
     r = 4 * DEFAULT_PARAMS.disk_radius_m / (3 * math.pi)
@@ -97,29 +120,32 @@ def test_disk_centroid_at_4r_over_3pi():
         assert np.allclose(coms[f"longa_{i}"], [0, 0, DEFAULT_PARAMS.bar_length_m / 2], atol=1e-12)
 
 
-def test_generic_truth_equals_closed_form_of_the_sim():
+@pytest.mark.parametrize("mechanism", MECHANISMS)
+def test_generic_truth_equals_closed_form_of_the_sim(mechanism):
+    """Statics: the link table's dU/dalpha equals the closed form the simulation uses, to 1e-8 N m."""
     poses = np.vstack([np.zeros(3), np.deg2rad([10.0, 10.0, 10.0]), random_workspace_poses(40, seed=5)])
-    sim = DeltaSim(drive=DriveParams().ideal())
+    sim = DeltaSim(drive=DriveParams().ideal(), mechanism=mechanism)
     try:
         closed = np.array([sim.gravity_torque_truth(a) for a in poses])
     finally:
         sim.close()
-    generic = gravity_torque_truth(poses)
+    generic = gravity_torque_truth(poses, mechanism=mechanism)
     assert generic.shape == (len(poses), 3)
     assert np.abs(generic - closed).max() < 1e-8
     assert np.abs(generic).max() > 0.1  # not trivially zero
 
 
-def test_link_frames_platform_and_closures():
+@pytest.mark.parametrize("mechanism", MECHANISMS)
+def test_link_frames_platform_and_closures(mechanism):
     rng = np.random.default_rng(3)
     poses = np.vstack([np.zeros(3), random_workspace_poses(30, seed=int(rng.integers(1000)))])
-    links, joints, closures = build_mechanism()
-    frames = link_frames(poses)
+    links, joints, closures = build_mechanism(mechanism=mechanism)
+    frames = link_frames(poses, mechanism=mechanism)
     pos, rot = frames["platform"]
     assert np.abs(pos - forward_kinematics(poses)).max() < 1e-12
     assert np.abs(rot - np.eye(3)).max() < 1e-12  # the platform only translates
     inboard = {j.child: j.name for j in joints}
-    q = joint_positions(poses)
+    q = joint_positions(poses, mechanism=mechanism)
     n_point = n_gear = 0
     for c in closures:
         if c.kind == "point":
@@ -131,7 +157,9 @@ def test_link_frames_platform_and_closures():
             qa, qb = q[inboard[c.link_a]], q[inboard[c.link_b]]
             assert np.abs(qa + c.ratio * qb).max() < 1e-12, c.name
             n_gear += 1
-    assert (n_point, n_gear) == (3, 6)
+    assert (n_point, n_gear) == ((3, 6) if mechanism == "full" else (3, 0))
+    if mechanism == "reduced":
+        return
     # The gears do close each parallelogram: the free end of bar b meets the far end of the lower link.
     w, l = DEFAULT_PARAMS.parallelogram_width_m, DEFAULT_PARAMS.bar_length_m
     for i in (1, 2, 3):
@@ -142,8 +170,50 @@ def test_link_frames_platform_and_closures():
 
 def test_packaged_description_is_the_committed_file():
     path, closures = packaged_description()
-    assert path.read_text() == urdf_text()
+    assert path.read_text() == urdf_text() == urdf_text(mechanism="reduced")
+    assert len(closures) == 3
+    path, closures = packaged_description("full")
+    assert path.read_text() == urdf_text(mechanism="full")
     assert len(closures) == 9
+
+
+def _closure_rows(q: dict, mechanism: str) -> np.ndarray:
+    """The closure residuals at joint positions ``q``: 3 rows per point, 1 per gear."""
+    _, joints, closures = build_mechanism(mechanism=mechanism)
+    frames = tree_frames(q, mechanism=mechanism)
+    inboard = {j.child: j.name for j in joints}
+    rows = []
+    for c in closures:
+        if c.kind == "point":
+            pa = frames[c.link_a][0] + frames[c.link_a][1] @ np.asarray(c.point_a_m)
+            pb = frames[c.link_b][0] + frames[c.link_b][1] @ np.asarray(c.point_b_m)
+            rows += list(pa - pb)
+        else:
+            rows.append(q[inboard[c.link_a]] + c.ratio * q[inboard[c.link_b]])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("mechanism, n_dof, n_rows", [("reduced", 12, 9), ("full", 18, 15)])
+def test_closures_are_independent_rows(mechanism, n_dof, n_rows):
+    """The closure Jacobian (rows by joint) has full row rank at workspace poses: no redundant rows,
+    and exactly the mechanism's 3 degrees of freedom are left."""
+    _, joints, _ = build_mechanism(mechanism=mechanism)
+    assert len(joints) == n_dof
+    for alpha in [np.zeros(3), *random_workspace_poses(5, seed=11)]:
+        q0 = {k: float(v) for k, v in joint_positions(alpha, mechanism=mechanism).items()}
+        assert np.abs(_closure_rows(q0, mechanism)).max() < 1e-12
+        h = 1e-6
+        jac = []
+        for j in joints:
+            qp, qm = dict(q0), dict(q0)
+            qp[j.name] += h
+            qm[j.name] -= h
+            jac.append((_closure_rows(qp, mechanism) - _closure_rows(qm, mechanism)) / (2 * h))
+        jac = np.array(jac).T  # (rows, dof)
+        assert jac.shape == (n_rows, n_dof)
+        sv = np.linalg.svd(jac, compute_uv=False)
+        assert sv[-1] > 1e-3 * sv[0], sv  # full row rank, well conditioned
+        assert np.linalg.matrix_rank(jac, tol=1e-6 * sv[0]) == n_rows == n_dof - 3
 
 
 def test_installed_wheel_finds_its_urdf(tmp_path):
@@ -179,7 +249,8 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
     import zipfile
 
     names = zipfile.ZipFile(wheel).namelist()
-    assert "delta_gym/urdf/delta.urdf" in names and "delta_gym/urdf/delta_closures.json" in names
+    for urdf_name, closures_name in FILE_NAMES.values():
+        assert f"delta_gym/urdf/{urdf_name}" in names and f"delta_gym/urdf/{closures_name}" in names
     assert "delta_gym/data/calibration.json" in names
 
     venv = tmp_path / "venv"
@@ -207,7 +278,7 @@ def test_installed_wheel_finds_its_urdf(tmp_path):
         assert site in Path(delta_gym.__file__).resolve().parents, delta_gym.__file__
         path, closures = packaged_description()
         assert site in path.resolve().parents and path.is_file(), path
-        assert len(closures) == 9
+        assert len(closures) == 3
         sim = DeltaSim()
         sim.step([0.0, 0.0, 0.0])
         assert sim.closure_error_m() < 1e-4

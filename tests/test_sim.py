@@ -33,12 +33,22 @@ def _quat_to_matrix(q) -> np.ndarray:
     return np.array(pb.getMatrixFromQuaternion(q)).reshape(3, 3)
 
 
+@pytest.fixture(scope="module")
+def ideal_full():
+    sim = DeltaSim(drive=DriveParams().ideal(), mechanism="full")
+    yield sim
+    sim.close()
+
+
+@pytest.mark.parametrize("mechanism", ["reduced", "full"])
 @pytest.mark.parametrize("alpha", [np.zeros(3), POSE, np.deg2rad([10.0, 10.0, 10.0]), np.deg2rad([-30.0, 60.0, 5.0])])
-def test_reset_places_every_link_exactly(ideal, alpha):
+def test_reset_places_every_link_exactly(ideal, ideal_full, alpha, mechanism):
+    ideal = ideal if mechanism == "reduced" else ideal_full
+    assert ideal.mechanism == mechanism
     state = ideal.reset(alpha)
-    frames = link_frames(alpha)
-    assert len(ideal.link_index) == 19  # base + 18 moving links
-    coms = {link.name: np.array(link.com_m) for link in build_mechanism()[0]}
+    frames = link_frames(alpha, mechanism=mechanism)
+    assert len(ideal.link_index) == (13 if mechanism == "reduced" else 19)  # base + 12 or 18 moving links
+    coms = {link.name: np.array(link.com_m) for link in build_mechanism(mechanism=mechanism)[0]}
     for name, idx in ideal.link_index.items():
         if idx < 0:
             continue
@@ -56,9 +66,16 @@ def test_reset_places_every_link_exactly(ideal, alpha):
     assert np.abs(state.alpha_dot_radps).max() == 0.0 and np.abs(state.handle_vel_mps).max() < 1e-12
 
 
-def test_settings_defaults():
+def test_settings_defaults(ideal, ideal_full):
     s = SolverSettings()
-    assert (s.iterations, s.inner_iterations, s.erp) == (25, 4, 0.8)
+    assert (s.iterations, s.inner_iterations, s.erp, s.residual_threshold) == (25, 4, 0.8, None)
+    assert SolverSettings.for_mechanism("full") == s == ideal_full.solver
+    r = SolverSettings.for_mechanism("reduced")
+    assert r == ideal.solver and r.residual_threshold == 0.0  # the early exit off: fixed work per step
+    with pytest.raises(DeltaInputError):
+        SolverSettings.for_mechanism("half")
+    with pytest.raises(DeltaInputError):
+        DeltaSim(mechanism="half")
 
 
 def test_loop_closure_in_fast_motion(ideal):
@@ -135,7 +152,10 @@ def test_friction_holds_below_coulomb_and_slips_above(real):
     real.reset(POSE)
     for _ in range(200):
         real.step(g + [0.5 * coulomb, 0.0, 0.0])
-    assert np.abs(real.alpha_rad - POSE).max() < res  # less than one encoder count in 0.2 s
+    # Stiction holds to a few encoder counts in 0.2 s: the iterative solve leaves a small residual
+    # velocity in the friction rows (0.3 mrad in 0.2 s on the reduced tree at 2/8, 0.1 mrad on the
+    # full tree at 25/4; see docs/fast-device.md)
+    assert np.abs(real.alpha_rad - POSE).max() < 2 * res
     real.reset(POSE)
     for _ in range(200):
         real.step(g + [2.0 * coulomb, 0.0, 0.0])

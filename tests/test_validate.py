@@ -50,12 +50,14 @@ def test_run_validation_quick(tmp_path):
 
 def test_cli_urdf(tmp_path, capsys):
     assert cli.main(["urdf", "--out", str(tmp_path / "d")]) == 0
-    assert (tmp_path / "d" / "delta.urdf").read_text() == urdf_text()
-    assert (tmp_path / "d" / "delta_closures.json").read_text() == closures_json()
+    assert (tmp_path / "d" / "delta_reduced.urdf").read_text() == urdf_text()
+    assert (tmp_path / "d" / "delta_reduced_closures.json").read_text() == closures_json()
+    assert (tmp_path / "d" / "delta.urdf").read_text() == urdf_text(mechanism="full")
+    assert (tmp_path / "d" / "delta_closures.json").read_text() == closures_json(mechanism="full")
     custom = DEFAULT_PARAMS.replace(bar_length_m=0.3, platform_mass_kg=0.5)
     assert cli.main(["urdf", "--out", str(tmp_path / "c"), "--bar-length-m", "0.3", "--platform-mass-kg", "0.5"]) == 0
-    assert (tmp_path / "c" / "delta.urdf").read_text() == urdf_text(custom)
-    assert (tmp_path / "c" / "delta_closures.json").read_text() == closures_json(custom)
+    assert (tmp_path / "c" / "delta_reduced.urdf").read_text() == urdf_text(custom)
+    assert (tmp_path / "c" / "delta_closures.json").read_text() == closures_json(custom, "full")
     assert "wrote" in capsys.readouterr().out
     assert cli.main(["urdf", "--out", str(tmp_path / "bad"), "--bar-length-m", "0.01"]) == 2
     assert not (tmp_path / "bad" / "delta.urdf").exists()

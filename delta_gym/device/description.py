@@ -69,7 +69,7 @@ from delta_gym.model.params import DEFAULT_PARAMS, LIMB_ANGLES_RAD, DeltaParams
 
 #: The mechanisms a description exists for; "reduced" (``delta_gym.device.reduced``) is the default.
 MECHANISMS = ("reduced", "full")
-DEFAULT_MECHANISM = "full"
+DEFAULT_MECHANISM = "reduced"
 
 URDF_NAME = "delta.urdf"
 CLOSURES_NAME = "delta_closures.json"
@@ -286,19 +286,27 @@ def link_frames(
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """World pose (position (..., 3), rotation (..., 3, 3)) of every link frame at ``alpha``,
     by forward kinematics of the tree with ``joint_positions``."""
-    links, joints, _ = build_mechanism(params, mechanism)
-    q = joint_positions(alpha, params, mechanism)
     lead = np.shape(np.asarray(alpha))[:-1]
-    frames = {"base": (np.zeros(lead + (3,)), np.broadcast_to(np.eye(3), lead + (3, 3)))}
+    return tree_frames(joint_positions(alpha, params, mechanism), params, mechanism, lead)
+
+
+def tree_frames(
+    q: dict[str, np.ndarray], params: DeltaParams = DEFAULT_PARAMS, mechanism: str = DEFAULT_MECHANISM, lead=()
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """World pose of every link frame for any joint positions ``q`` (joint name -> values of
+    leading shape ``lead``), closed chain or not: the tree's forward kinematics."""
+    _, joints, _ = build_mechanism(params, mechanism)
+    frames = {"base": (np.zeros(tuple(lead) + (3,)), np.broadcast_to(np.eye(3), tuple(lead) + (3, 3)))}
     for j in joints:  # parents come before children in build order
         pos, rot = frames[j.parent]
         jrot = rot @ _rpy(j.rpy)
         origin = pos + np.einsum("...ij,j->...i", rot, np.asarray(j.xyz, float))
+        qj = np.asarray(q[j.name], dtype=float)
         if j.kind == "prismatic":
-            shift = np.einsum("...ij,j->...i", jrot, np.asarray(j.axis, float)) * q[j.name][..., None]
+            shift = np.einsum("...ij,j->...i", jrot, np.asarray(j.axis, float)) * qj[..., None]
             frames[j.child] = (origin + shift, jrot)
         else:
-            frames[j.child] = (origin, jrot @ _rot(j.axis, q[j.name]))
+            frames[j.child] = (origin, jrot @ _rot(j.axis, qj))
     return frames
 
 

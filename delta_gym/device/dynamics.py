@@ -29,6 +29,7 @@ from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import as_vec3
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import GravityCompensator, LumpedMasses
 
 
 def _vee(skew: np.ndarray) -> np.ndarray:
@@ -101,11 +102,40 @@ def response_inertia(
     return np.linalg.inv(np.stack(cols, axis=-1))  # inverse of the response M^-1
 
 
-def response_check(sim: DeltaSim, alpha: ArrayLike, n_steps: int = 1, torque_step_nm: float = 0.01) -> ResponseResult:
-    """``response_inertia`` against ``mass_matrix`` of the simulation's mechanism and drive."""
+def gravity_stiffness(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS, step_rad: float = 1e-5) -> np.ndarray:
+    """K = d(gravity torque)/d(alpha) (N m/rad, (3, 3)): how the holding torque changes as the
+    device moves off ``alpha`` (central differences of the exact split's closed form)."""
+    comp = GravityCompensator(params, LumpedMasses.exact_split(params))
     alpha = as_vec3(alpha, "alpha").reshape(3)
-    resp = response_inertia(sim, alpha, n_steps, torque_step_nm)
+    return np.stack(
+        [(comp.torque(alpha + step_rad * e) - comp.torque(alpha - step_rad * e)) / (2 * step_rad) for e in np.eye(3)],
+        axis=-1,
+    )
+
+
+def predicted_response_inertia(m: np.ndarray, k: np.ndarray, n_steps: int, dt_s: float) -> np.ndarray:
+    """What ``response_inertia`` returns for a model with inertia ``m`` and gravity stiffness ``k``
+    integrated like the simulation (semi-implicit Euler): M itself for one step; over more steps
+    the stiffness bends the response by about k t^2 / (6 m) (0.3 % at 20 ms)."""
+    minv = np.linalg.inv(m)
+    q = np.zeros((3, 3))
+    v = np.zeros((3, 3))
+    for _ in range(n_steps):  # columns: unit torque steps
+        v = v + dt_s * minv @ (np.eye(3) - k @ q)
+        q = q + dt_s * v
+    return n_steps * dt_s * np.linalg.inv(v)
+
+
+def response_check(sim: DeltaSim, alpha: ArrayLike, n_steps: int = 1, torque_step_nm: float = 0.01) -> ResponseResult:
+    """``response_inertia`` against ``mass_matrix`` of the simulation's mechanism and drive. For
+    more than one step the measured response is corrected by the gravity stiffness the analytic
+    model predicts (``predicted_response_inertia``), so that only the inertia is compared."""
+    alpha = as_vec3(alpha, "alpha").reshape(3)
     ana = mass_matrix(alpha, sim.params, sim.mechanism, sim.drive)
+    resp = response_inertia(sim, alpha, n_steps, torque_step_nm)
+    if n_steps > 1:
+        k = gravity_stiffness(alpha, sim.params)
+        resp = ana + (resp - predicted_response_inertia(ana, k, n_steps, sim.dt_s))
     fro = float(np.linalg.norm(resp - ana) / np.linalg.norm(ana))
     diag = float(np.max(np.abs(np.diag(resp) / np.diag(ana) - 1.0)))
     return ResponseResult(alpha.tolist(), n_steps, torque_step_nm, resp.tolist(), ana.tolist(), fro, diag)

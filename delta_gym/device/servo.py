@@ -26,7 +26,7 @@ from typing import Protocol
 import numpy as np
 
 from delta_gym.device.sim import DeltaSim
-from delta_gym.model.kinematics import fk_components
+from delta_gym.model.kinematics import fk_components, make_fk_floats
 from delta_gym.model.params import DeltaParams
 from delta_gym.model.statics import GravityCompensator
 
@@ -57,8 +57,26 @@ class ServoState:
 
     __slots__ = ("_loop",)
 
+    #: attribute name -> the loop's float tuple behind it
+    FLOATS = {
+        "alpha_rad": "_enc",
+        "alpha_dot_radps": "_ad",
+        "alpha_ddot_radps2": "_add",
+        "handle_pos_m": "_pos",
+        "handle_vel_mps": "_pv",
+        "f_des_n": "_fdes",
+        "compensator_torque_nm": "_comp",
+        "residual_torque_nm": "_res",
+        "law_torque_nm": "_law",
+        "command_torque_nm": "_cmd",
+    }
+
     def __init__(self, loop: ServoLoop) -> None:
         self._loop = loop
+
+    def floats(self, name: str) -> tuple[float, float, float]:
+        """The 3-vector attribute ``name`` as three floats (no array made)."""
+        return getattr(self._loop, self.FLOATS[name])
 
     @property
     def time_s(self) -> float:
@@ -148,12 +166,14 @@ class ServoLoop:
         self.compensator = compensator
         self.residual_law = residual_law
         dt = sim.dt_s
+        self._dt = dt
+        self._fk = make_fk_floats(sim.params)
         self._gv = low_pass_gain(dt, velocity_cutoff_hz)
         self._ga = low_pass_gain(dt, accel_cutoff_hz)
         self.force_field: ForceField | None = None
         self._read_once = False
-        self._enc = self._enc_prev = self._ad = self._ad_prev = self._add = _ZERO3
-        self._pos = self._pos_prev = self._pv = self._fdes = _ZERO3
+        self._enc = self._enc_prev = self._ad = self._add = _ZERO3
+        self._pos = self._pv = self._fdes = _ZERO3
         self._comp = self._res = self._law = self._cmd = _ZERO3
         self.state = ServoState(self)
 
@@ -177,8 +197,8 @@ class ServoLoop:
         self.force_field = force_field
         a = self.sim.encoder_floats()
         self._enc_prev = a
-        self._pos_prev = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
-        self._ad = self._ad_prev = self._add = self._pv = _ZERO3
+        self._pos = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
+        self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
         if self.residual_law is not None:
             self.residual_law.reset()
@@ -206,23 +226,34 @@ class ServoLoop:
 
     def _sense(self) -> None:
         sim = self.sim
-        dt = sim.dt_s
-        gv, ga = self._gv, self._ga
+        dt, gv, ga = self._dt, self._gv, self._ga
         a = sim.encoder_floats()
-        ca, sa = [math.cos(a[0]), math.cos(a[1]), math.cos(a[2])], [math.sin(a[0]), math.sin(a[1]), math.sin(a[2])]
-        comp = self.compensator
-        (x, y, z), disc, det2 = fk_components(ca, sa, sim.params, math)
+        a0, a1, a2 = a
+        cos, sin = math.cos, math.sin
+        ca = (cos(a0), cos(a1), cos(a2))
+        sa = (sin(a0), sin(a1), sin(a2))
+        x, y, z, disc, det2 = self._fk(ca[0], ca[1], ca[2], sa[0], sa[1], sa[2])
         # Backward differences through first-order low-passes (the arithmetic of VelocityEstimator).
         p, v = self._enc_prev, self._ad
-        ad = tuple(v[i] + gv * ((a[i] - p[i]) / dt - v[i]) for i in range(3))
-        p, v = self._ad_prev, self._add
-        self._add = tuple(v[i] + ga * ((ad[i] - p[i]) / dt - v[i]) for i in range(3))
+        ad0 = v[0] + gv * ((a0 - p[0]) / dt - v[0])
+        ad1 = v[1] + gv * ((a1 - p[1]) / dt - v[1])
+        ad2 = v[2] + gv * ((a2 - p[2]) / dt - v[2])
+        p, v = self._ad, self._add
+        self._add = (
+            v[0] + ga * ((ad0 - p[0]) / dt - v[0]),
+            v[1] + ga * ((ad1 - p[1]) / dt - v[1]),
+            v[2] + ga * ((ad2 - p[2]) / dt - v[2]),
+        )
+        p, v = self._pos, self._pv
+        pv = (
+            v[0] + gv * ((x - p[0]) / dt - v[0]),
+            v[1] + gv * ((y - p[1]) / dt - v[1]),
+            v[2] + gv * ((z - p[2]) / dt - v[2]),
+        )
         pos = (x, y, z)
-        p, v = self._pos_prev, self._pv
-        pv = tuple(v[i] + gv * ((pos[i] - p[i]) / dt - v[i]) for i in range(3))
         self._enc = self._enc_prev = a
-        self._ad = self._ad_prev = ad
-        self._pos = self._pos_prev = pos
+        self._ad = (ad0, ad1, ad2)
+        self._pos = pos
         self._pv = pv
         field = self.force_field
         if field is None:
@@ -231,7 +262,7 @@ class ServoLoop:
             fa = field.force(np.array(pos), np.array(pv))
             f = (float(fa[0]), float(fa[1]), float(fa[2]))
         self._fdes = f
-        self._comp = comp.torque_floats(ca, sa, (x, y, z), disc, det2, f)
+        self._comp = self.compensator.torque_floats(ca, sa, pos, disc, det2, f)
         if self.residual_law is not None:
             law = np.asarray(self.residual_law.torque(self.state), dtype=float)
             self._law = (float(law[0]), float(law[1]), float(law[2]))

@@ -28,7 +28,7 @@ from delta_gym.device.description import (
 )
 from delta_gym.device.drive import CableRotor, DriveParams, Encoders
 from delta_gym.errors import DeltaInputError, SimulationError, as_vec3
-from delta_gym.model.kinematics import fk_components, forward_kinematics
+from delta_gym.model.kinematics import forward_kinematics, make_fk_floats
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
 
@@ -117,6 +117,7 @@ class DeltaSim:
         self.solver = solver if solver is not None else SolverSettings.for_mechanism(mechanism)
         self.dt_s = 1.0 / physics_hz
         self.closure_tol_m = closure_tol_m
+        self._fk = make_fk_floats(params)
         self.client_id = pb.connect(pb.GUI if gui else pb.DIRECT)
         cid = self.client_id
         pb.resetSimulation(physicsClientId=cid)
@@ -206,6 +207,8 @@ class DeltaSim:
     def _apply_dynamics(self) -> None:
         """Push masses (scaled), the rotor's reflected inertia and the friction motors to PyBullet."""
         cid, body = self.client_id, self.body_id
+        self._lim = self.drive.joint_torque_limit_nm
+        self._visc = self.drive.joint_viscous_nms
         rigid = self.drive.cable_stiffness_nm_per_rad is None
         for name, j in self.link_index.items():
             group = self._link_group(name)
@@ -423,7 +426,7 @@ class DeltaSim:
         """``step`` without input checks or a state copy, for the inner loop of envs and benchmarks:
         ``tau`` is any sequence of three floats (N m). Read ``alpha_floats``, ``handle_pos_floats``
         (or the array properties) afterwards."""
-        lim = self.drive.joint_torque_limit_nm
+        lim = self._lim
         t0, t1, t2 = float(tau[0]), float(tau[1]), float(tau[2])
         d0 = lim if t0 > lim else (-lim if t0 < -lim else t0)
         d1 = lim if t1 > lim else (-lim if t1 < -lim else t1)
@@ -432,7 +435,7 @@ class DeltaSim:
         self._last_torque = (d0, d1, d2)
         ad = self._ad
         if self.rotor is None:
-            c = self.drive.joint_viscous_nms
+            c = self._visc
             applied = [d0 - c * ad[0], d1 - c * ad[1], d2 - c * ad[2]]
         else:
             alpha, alpha_dot, delivered = np.array(self._a), np.array(ad), np.array(self._last_torque)
@@ -457,7 +460,7 @@ class DeltaSim:
         """Distance between the simulated handle and the FK of the simulated disk angles (m)."""
         a0, a1, a2 = self._a
         cos, sin = math.cos, math.sin
-        (x, y, z), disc, _ = fk_components([cos(a0), cos(a1), cos(a2)], [sin(a0), sin(a1), sin(a2)], self.params, math)
+        x, y, z, disc, _ = self._fk(cos(a0), cos(a1), cos(a2), sin(a0), sin(a1), sin(a2))
         if disc < 0:
             return math.inf
         p = self._p

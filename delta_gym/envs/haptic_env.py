@@ -184,13 +184,14 @@ class DeltaHapticEnv(gym.Env):
     def step(self, action):
         if self._episode is None:
             raise DeltaInputError("call reset() before step()")
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != (3,) or not np.isfinite(a).all():
+        v = np.asarray(action, dtype=float).reshape(-1).tolist()
+        if len(v) != 3 or (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) != 0.0:  # NaN or inf
             raise DeltaInputError(f"action must be 3 finite values, got {action!r}")
-        a = np.clip(a, -1.0, 1.0)
-        residual = self.residual_limit_nm * a
+        v = [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in v]
+        a = np.array(v)
+        lim = self.residual_limit_nm
         sim, hand, servo, dt = self.sim, self.hand, self.servo, self.dt_s
-        servo.set_residual(residual)
+        servo.set_residual((lim * v[0], lim * v[1], lim * v[2]))
         state = servo.state
         operator, world_active = self.operator, self._world_active
         err_sq = contact_sq = peak = 0.0
@@ -228,20 +229,21 @@ class DeltaHapticEnv(gym.Env):
         reward = self.reward.step(mean_sq, a, terminated)
         blown_up = failure is not None and failure.startswith("simulation")
         obs = self.layout.zeros() if blown_up else self._observation()
+        f_des = state.f_des_n
         info = {
             "felt_force_n": f_felt,
-            "f_des_n": state.f_des_n.copy(),
-            "force_error_n": f_felt - state.f_des_n,
+            "f_des_n": f_des,
+            "force_error_n": f_felt - f_des,
             "force_error_rms_n": math.sqrt(mean_sq),
             "force_error_peak_n": math.sqrt(peak),
-            "compensator_torque_nm": state.compensator_torque_nm.copy(),
-            "residual_torque_nm": residual,
-            "total_torque_nm": state.command_torque_nm.copy(),
+            "compensator_torque_nm": state.compensator_torque_nm,
+            "residual_torque_nm": state.residual_torque_nm,
+            "total_torque_nm": state.command_torque_nm,
             "torque_limit_hit": saturated,
-            "handle_pos_m": sim.handle_pos_m.copy(),
-            "handle_vel_mps": sim.handle_vel_mps.copy(),
-            "intended_pos_m": hand.intended[0],
-            "in_contact": bool(self._world_active and self._episode.world.in_contact(state.handle_pos_m)),
+            "handle_pos_m": sim.handle_pos_m,
+            "handle_vel_mps": sim.handle_vel_mps,
+            "intended_pos_m": hand.intended_position_m,
+            "in_contact": bool(world_active and self._episode.world.in_contact(state.handle_pos_m)),
             "contact_error_sq_sum": contact_sq,
             "contact_steps": contact_steps,
             "time_s": sim.time_s,

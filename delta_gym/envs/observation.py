@@ -62,6 +62,8 @@ class ObservationLayout:
         self.slices = {f.name: slice(3 * k, 3 * k + 3) for k, f in enumerate(self.fields)}
         self.size = 3 * len(self.fields)
         self.bound = np.asarray([f.bound for f in self.fields for _ in range(3)], dtype=np.float32)
+        self._neg_bound = -self.bound
+        self._plan = tuple((f.name, f.scale) for f in self.fields)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -70,13 +72,16 @@ class ObservationLayout:
     def build(self, servo: ServoState, last_action: np.ndarray, hand_force_n: np.ndarray | None = None) -> np.ndarray:
         """The observation of the servo's latest reading, the last action and the hand force: each
         field is the ``ServoState`` attribute of its name, or one of the two arguments."""
-        extra = {"last_action": last_action, "hand_force_n": hand_force_n if hand_force_n is not None else np.zeros(3)}
-        parts = []
-        for f in self.fields:
-            value = extra[f.name] if f.name in extra else getattr(servo, f.name)
-            parts.append(value if f.scale == 1.0 else f.scale * value)
-        obs = np.concatenate(parts).astype(np.float32)
-        return np.clip(obs, -self.bound, self.bound)
+        extra = {
+            "last_action": np.asarray(last_action, dtype=float).tolist(),
+            "hand_force_n": [0.0, 0.0, 0.0] if hand_force_n is None else np.asarray(hand_force_n, dtype=float).tolist(),
+        }
+        values: list[float] = []
+        for name, scale in self._plan:
+            value = extra[name] if name in extra else servo.floats(name)
+            values += value if scale == 1.0 else (scale * value[0], scale * value[1], scale * value[2])
+        obs = np.array(values, dtype=np.float32)
+        return np.clip(obs, self._neg_bound, self.bound, out=obs)
 
     def zeros(self) -> np.ndarray:
         return np.zeros(self.size, dtype=np.float32)

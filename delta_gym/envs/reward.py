@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from delta_gym.model.kinematics import _COS_PHI_F, _SIN_PHI_F, fk_components
+from delta_gym.model.kinematics import _COS_PHI_F, _SIN_PHI_F, make_fk_floats
 from delta_gym.model.params import DeltaParams
 
 #: Travel beyond the joint limits that ends an episode (rad).
@@ -60,46 +60,51 @@ def workspace_failure(alpha_rad, params: DeltaParams) -> str | None:
     return None
 
 
+_FK_CACHE: dict[int, tuple[DeltaParams, object]] = {}
+
+
+def _fk_for(params: DeltaParams):
+    hit = _FK_CACHE.get(id(params))
+    if hit is None or hit[0] is not params:
+        hit = (params, make_fk_floats(params))
+        _FK_CACHE[id(params)] = hit
+    return hit[1]
+
+
 def condition_floats(a0: float, a1: float, a2: float, params: DeltaParams) -> tuple[float, bool]:
     """(cond(J), all v_i . w_i > 0) of one pose on floats; cond is inf where the FK fails or V is
     singular (``jacobian_masked``'s test). J = V^-1 diag(v_i . w_i) has columns
     (v_j x v_k) (v_i . w_i) / det V, so J^T J is a Gram matrix of three cross products; cond(J) is
     the square root of the ratio of its extreme eigenvalues (trigonometric solution of the cubic)."""
     cos, sin = math.cos, math.sin
-    ca, sa = (cos(a0), cos(a1), cos(a2)), (sin(a0), sin(a1), sin(a2))
-    (x, y, z), disc, det2 = fk_components(ca, sa, params, math)
+    c0, c1, c2, s0, s1, s2 = cos(a0), cos(a1), cos(a2), sin(a0), sin(a1), sin(a2)
+    x, y, z, disc, det2 = _fk_for(params)(c0, c1, c2, s0, s1, s2)
     if not (disc >= 0.0 and abs(det2) > 1e-12):
         return math.inf, False
     R, ab = params.disk_radius_m, params.base_radius_m - params.platform_radius_m
-    v = []
-    vw = []
-    for i in range(3):
-        rho = ab + R * ca[i]
-        vi = (x - R * sa[i], y + _SIN_PHI_F[i] * rho, z - _COS_PHI_F[i] * rho)
-        v.append(vi)
-        vw.append(vi[0] * R * ca[i] + vi[1] * _SIN_PHI_F[i] * R * sa[i] - vi[2] * _COS_PHI_F[i] * R * sa[i])
-    vw_ok = vw[0] > 0 and vw[1] > 0 and vw[2] > 0
-    cols = []
-    for i in range(3):
-        (ax, ay, az), (bx, by, bz) = v[(i + 1) % 3], v[(i + 2) % 3]
-        cols.append((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
-    det = v[0][0] * cols[0][0] + v[0][1] * cols[0][1] + v[0][2] * cols[0][2]
+    S0, S1, S2 = _SIN_PHI_F
+    C0, C1, C2 = _COS_PHI_F
+    r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
+    v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
+    v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
+    v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
+    vw0 = v0x * R * c0 + v0y * S0 * R * s0 - v0z * C0 * R * s0
+    vw1 = v1x * R * c1 + v1y * S1 * R * s1 - v1z * C1 * R * s1
+    vw2 = v2x * R * c2 + v2y * S2 * R * s2 - v2z * C2 * R * s2
+    vw_ok = vw0 > 0 and vw1 > 0 and vw2 > 0
+    a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
+    a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
+    a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
+    det = v0x * a0x + v0y * a0y + v0z * a0z
     if not abs(det) > 1e-12 * params.bar_length_m**3:
         return math.inf, vw_ok
-    # Gram matrix G_ij = (c_i . c_j) vw_i vw_j (the 1/det^2 scale cancels in the ratio)
-    c = [(cols[i][0] * vw[i], cols[i][1] * vw[i], cols[i][2] * vw[i]) for i in range(3)]
-
-    def dot(p, q):
-        return p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
-
-    g00, g11, g22, g01, g02, g12 = (
-        dot(c[0], c[0]),
-        dot(c[1], c[1]),
-        dot(c[2], c[2]),
-        dot(c[0], c[1]),
-        dot(c[0], c[2]),
-        dot(c[1], c[2]),
-    )
+    # Gram matrix G_ij = (c_i . c_j) vw_i vw_j of the columns c_i vw_i (the 1/det^2 cancels in the ratio)
+    g00 = (a0x * a0x + a0y * a0y + a0z * a0z) * vw0 * vw0
+    g11 = (a1x * a1x + a1y * a1y + a1z * a1z) * vw1 * vw1
+    g22 = (a2x * a2x + a2y * a2y + a2z * a2z) * vw2 * vw2
+    g01 = (a0x * a1x + a0y * a1y + a0z * a1z) * vw0 * vw1
+    g02 = (a0x * a2x + a0y * a2y + a0z * a2z) * vw0 * vw2
+    g12 = (a1x * a2x + a1y * a2y + a1z * a2z) * vw1 * vw2
     q = (g00 + g11 + g22) / 3.0
     p1 = g01 * g01 + g02 * g02 + g12 * g12
     d0, d1, d2 = g00 - q, g11 - q, g22 - q

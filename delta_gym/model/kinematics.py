@@ -12,6 +12,8 @@ Every function takes arrays of shape (..., 3) and returns arrays with the same l
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -122,6 +124,39 @@ def fk_components(ca, sa, params: DeltaParams, xp=np):
     root = xp.sqrt(xp.maximum(disc, 0.0)) if xp is np else xp.sqrt(max(disc, 0.0))
     x = (-qb + root) / (2.0 * qa)
     return (x, ey0 + ey1 * x, ez0 + ez1 * x), disc, det2
+
+
+def make_fk_floats(params: DeltaParams):
+    """A scalar FK for one pose on plain floats, with ``params``' constants bound:
+    ``fk(c0, c1, c2, s0, s1, s2) -> (x, y, z, disc, det2)`` from the cosines and sines of the three
+    disk angles. The arithmetic of ``fk_components`` unrolled (bit for bit the same results), about
+    twice as fast: what the 1 kHz loops call."""
+    R, ab, l2 = params.disk_radius_m, params.base_radius_m - params.platform_radius_m, params.bar_length_m**2
+    S0, S1, S2 = _SIN_PHI_F
+    C0, C1, C2 = _COS_PHI_F
+    sqrt = math.sqrt
+
+    def fk(c0: float, c1: float, c2: float, s0: float, s1: float, s2: float) -> tuple[float, ...]:
+        r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
+        bx0, bx1, bx2 = R * s0, R * s1, R * s2
+        by0, by1, by2 = -S0 * r0, -S1 * r1, -S2 * r2
+        bz0, bz1, bz2 = C0 * r0, C1 * r1, C2 * r2
+        n0 = bx0 * bx0 + by0 * by0 + bz0 * bz0
+        mx2, my2, mz2, k2 = bx1 - bx0, by1 - by0, bz1 - bz0, 0.5 * (bx1 * bx1 + by1 * by1 + bz1 * bz1 - n0)
+        mx3, my3, mz3, k3 = bx2 - bx0, by2 - by0, bz2 - bz0, 0.5 * (bx2 * bx2 + by2 * by2 + bz2 * bz2 - n0)
+        det2 = my2 * mz3 - mz2 * my3
+        inv = 1.0 / (det2 if det2 != 0 else 1.0)
+        ey0, ey1 = (k2 * mz3 - mz2 * k3) * inv, (-mx2 * mz3 + mz2 * mx3) * inv
+        ez0, ez1 = (my2 * k3 - k2 * my3) * inv, (-my2 * mx3 + mx2 * my3) * inv
+        dy0, dz0 = ey0 - by0, ez0 - bz0
+        qa = 1.0 + ey1 * ey1 + ez1 * ez1
+        qb = -2.0 * bx0 + 2.0 * (ey1 * dy0 + ez1 * dz0)
+        qc = bx0 * bx0 + dy0 * dy0 + dz0 * dz0 - l2
+        disc = qb * qb - 4.0 * qa * qc
+        x = (-qb + sqrt(max(disc, 0.0))) / (2.0 * qa)
+        return x, ey0 + ey1 * x, ez0 + ez1 * x, disc, det2
+
+    return fk
 
 
 def forward_kinematics_masked(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> tuple[np.ndarray, np.ndarray]:

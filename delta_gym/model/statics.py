@@ -29,6 +29,7 @@ from delta_gym.model.kinematics import (
     disk_tips,
     fk_components,
     forward_kinematics,
+    make_fk_floats,
 )
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
@@ -74,6 +75,7 @@ class GravityCompensator:
         self._R = params.disk_radius_m
         self._ab = params.base_radius_m - params.platform_radius_m
         self._det_tol = 1e-12 * params.bar_length_m**3
+        self._fk = make_fk_floats(params)
 
     def regressor(self, alpha: ArrayLike) -> np.ndarray:
         """Y(alpha) of shape (..., 3 joints, 3 params) with torque(alpha) = Y @ masses.as_array().
@@ -119,9 +121,33 @@ class GravityCompensator:
             out.append(vw * (cross[i][0] * f[0] + cross[i][1] * f[1] + cross[i][2] * f[2]) / det)
         return out, det
 
+    def _jt_at_floats(self, c0, c1, c2, s0, s1, s2, x, y, z, f0, f1, f2):
+        """``_jt_at`` unrolled on floats (bit for bit the same): (t0, t1, t2, det V)."""
+        R, ab = self._R, self._ab
+        S0, S1, S2 = _SIN_PHI_F
+        C0, C1, C2 = _COS_PHI_F
+        r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
+        v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
+        v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
+        v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
+        # c_i = v_{i+1} x v_{i+2}
+        a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
+        a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
+        a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
+        det = v0x * a0x + v0y * a0y + v0z * a0z
+        vw0 = v0x * (R * c0) + v0y * (S0 * R * s0) + v0z * (-C0 * R * s0)
+        vw1 = v1x * (R * c1) + v1y * (S1 * R * s1) + v1z * (-C1 * R * s1)
+        vw2 = v2x * (R * c2) + v2y * (S2 * R * s2) + v2z * (-C2 * R * s2)
+        return (
+            vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / det,
+            vw1 * (a1x * f0 + a1y * f1 + a1z * f2) / det,
+            vw2 * (a2x * f0 + a2y * f1 + a2z * f2) / det,
+            det,
+        )
+
     def torque_floats(self, ca, sa, xyz, disc: float, det2: float, force=(0.0, 0.0, 0.0)) -> tuple[float, ...]:
         """The scalar path for one pose, for the servo loop: cos and sin of the three disk angles
-        (sequences of floats), the FK already computed (``fk_components(ca, sa, params, math)``:
+        (sequences of floats), the FK already computed (``make_fk_floats`` or ``fk_components``:
         ``xyz``, ``disc``, ``det2``) and the handle force (three floats). No input checks beyond
         reachability and singularity; returns three floats (N m). The same arithmetic as
         ``torque`` on one pose."""
@@ -129,16 +155,30 @@ class GravityCompensator:
             raise UnreachablePoseError(f"GravityCompensator: alpha out of reach (cos {list(ca)}, sin {list(sa)})")
         g = self._g
         m = self.masses
-        f = (0.0 + force[0], 0.0 + force[1], g * m.lower_mass_kg + force[2])
-        out, det = self._jt_at(ca, sa, xyz, f)
+        c0, c1, c2 = ca
+        s0, s1, s2 = sa
+        t0, t1, t2, det = self._jt_at_floats(
+            c0,
+            c1,
+            c2,
+            s0,
+            s1,
+            s2,
+            xyz[0],
+            xyz[1],
+            xyz[2],
+            0.0 + force[0],
+            0.0 + force[1],
+            g * m.lower_mass_kg + force[2],
+        )
         if abs(det) < self._det_tol:
             raise SingularPoseError("GravityCompensator: V is singular")
         R, md, mu = self._R, m.disk_moment_kgm, m.upper_mass_kg
-        c0, c1, c2 = _COS_PHI_F
+        C0, C1, C2 = _COS_PHI_F
         return (
-            g * c0 * (md * ca[0] - mu * R * sa[0]) + out[0],
-            g * c1 * (md * ca[1] - mu * R * sa[1]) + out[1],
-            g * c2 * (md * ca[2] - mu * R * sa[2]) + out[2],
+            g * C0 * (md * c0 - mu * R * s0) + t0,
+            g * C1 * (md * c1 - mu * R * s1) + t1,
+            g * C2 * (md * c2 - mu * R * s2) + t2,
         )
 
     def torque_scalar(self, a0: float, a1: float, a2: float, fx=0.0, fy=0.0, fz=0.0) -> tuple[float, ...]:
@@ -150,8 +190,8 @@ class GravityCompensator:
             raise DeltaInputError(f"alpha and force must be finite, got {(a0, a1, a2)}, {(fx, fy, fz)}")
         cos, sin = math.cos, math.sin
         ca, sa = (cos(a0), cos(a1), cos(a2)), (sin(a0), sin(a1), sin(a2))
-        xyz, disc, det2 = fk_components(ca, sa, self.params, math)
-        return self.torque_floats(ca, sa, xyz, disc, det2, (fx, fy, fz))
+        x, y, z, disc, det2 = self._fk(ca[0], ca[1], ca[2], sa[0], sa[1], sa[2])
+        return self.torque_floats(ca, sa, (x, y, z), disc, det2, (fx, fy, fz))
 
     def _check(self, disc, det2, det) -> None:
         bad = (np.asarray(disc) < 0) | (np.abs(det2) <= 1e-12)

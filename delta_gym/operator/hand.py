@@ -224,6 +224,11 @@ class OperatorHand:
         return np.array(self._hand_floats()[3:6])
 
     @property
+    def intended_position_m(self) -> np.ndarray:
+        """Intended position now (m), (3,)."""
+        return np.array(self._require_motion().sample_floats(self._t, self._hint)[0][0:3])
+
+    @property
     def intended(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Intended (position, velocity, acceleration) now, each (3,)."""
         return self._require_motion().sample(self._t)
