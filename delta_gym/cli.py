@@ -219,9 +219,18 @@ def cmd_bench_sim(args: argparse.Namespace) -> int:
 
     config = BenchSimConfig.quick() if args.quick else BenchSimConfig()
     to_stdout = args.json == "-"
+    con = console(stderr=to_stdout, width=None if (sys.stderr if to_stdout else sys.stdout).isatty() else 130)
+    if args.soak:
+        from delta_gym.bench.sim_speed import closure_soak
+        from delta_gym.report.speed import soak_table
+
+        with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=True) as progress:
+            soak = closure_soak(args.soak, seed=args.seed, progress=progress)
+        con.print(soak_table(soak))
+        _write_json(soak, args.json, con)
+        return 0
     with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=True) as progress:
         result = run_sim_benchmark(config, progress=progress)
-    con = console(stderr=to_stdout, width=None if (sys.stderr if to_stdout else sys.stdout).isatty() else 130)
     title = "delta_gym simulation benchmark" + (" (quick: not representative)" if args.quick else "")
     for table in sim_speed_tables(result, title):
         con.print(table)
@@ -234,6 +243,14 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
     p.add_argument("--quick", action="store_true", help="small sizes: a smoke run, numbers not representative")
     p.add_argument("--no-progress", action="store_true", help="do not print the sweep's progress")
+    p.add_argument(
+        "--soak",
+        type=int,
+        default=0,
+        metavar="N",
+        help="instead: the closure soak, N physics steps of DeltaHaptic-v0 (no friction), uniform random actions",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the soak's actions and episodes")
     p.set_defaults(func=cmd_bench_sim)
 
 
@@ -305,7 +322,7 @@ def cmd_bench_env(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console
     from delta_gym.report.speed import env_speed_table
 
-    result = run_env_benchmark(steps=args.steps)
+    result = run_env_benchmark(steps=args.steps, repeats=args.repeats)
     con = console()
     con.print(env_speed_table(result))
     _write_json(result, args.json, con)
@@ -315,6 +332,7 @@ def cmd_bench_env(args: argparse.Namespace) -> int:
 def add_bench_env(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench-env", help="benchmark the Gymnasium envs (steps/s, overhead over the simulation)")
     p.add_argument("--steps", type=int, default=400, help="control steps per repeat")
+    p.add_argument("--repeats", type=int, default=5, help="repeats of every loop (interleaved)")
     p.add_argument("--json", metavar="FILE", default=None)
     p.set_defaults(func=cmd_bench_env)
 

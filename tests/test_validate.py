@@ -69,9 +69,17 @@ def test_cli_validate_quick(tmp_path, capsys):
     for name in FILES:
         assert (out / name).is_file(), name
     data = json.loads(js.read_text())
-    assert data["statics"]["max_error_nm"] <= 1e-3 and data["closure"]["max_closure_error_m"] <= 1e-5
+    assert data["statics"]["max_error_nm"] <= 1e-4 and data["closure"]["max_closure_error_m"] <= 1e-5
+    assert data["mechanism"] == "reduced" and data["solver"]["residual_threshold"] == 0.0
+    mech = data["mechanisms"]
+    for name in ("reduced", "full"):
+        r = mech[name]["response"]
+        assert r["one_ms_max"] <= 0.082 and r["linearity_max_diff"] < 1e-6 and r["twenty_ms_max"] < 0.01
+        assert mech[name]["open_loop_vs_converged_full_at_0p5s_m"] < 5e-5
+    assert mech["reduced"]["response"]["one_ms_max"] <= mech["full"]["response"]["one_ms_max"]
+    assert mech["open_loop_travel_m"] > 0.05
     text = capsys.readouterr().out
-    assert "loop closure" in text and "Fig. 9" in text
+    assert "loop closure" in text and "Fig. 9" in text and "1 ms response-inertia error" in text
 
 
 def test_cli_bench_sim_quick(tmp_path, capfd):
@@ -80,9 +88,27 @@ def test_cli_bench_sim_quick(tmp_path, capfd):
     data = json.loads(captured.out)  # only JSON on stdout: tables (and PyBullet's prints) go to stderr
     assert "Solver trade-off" in captured.err
     speeds = data["speed_steps_per_s"]
-    assert set(speeds) == {"bare", "step_fast", "step"} and min(speeds.values()) > 0
-    assert sum(row["default"] for row in data["sweep"]) == 1
+    loops = {"bare", "step_fast", "step", "servo"}
+    assert set(speeds) == {f"{m}/{k}" for m in ("full", "reduced") for k in loops} and min(speeds.values()) > 0
+    assert data["ratio_to_full_step_fast"]["full/step_fast"] == 1.0
+    assert sum(row["default"] for row in data["sweep"]) == 2  # one per mechanism
+    assert all(row["response_1ms_max"] is not None for row in data["sweep"])
     assert data["breakdown_us"]["stepSimulation"] > 0
     js = tmp_path / "b.json"
     assert cli.main(["bench-sim", "--quick", "--no-progress", "--json", str(js)]) == 0
     assert json.loads(js.read_text())["config"]["steps"] == data["config"]["steps"]
+
+
+def test_cli_bench_sim_soak(capfd):
+    assert cli.main(["bench-sim", "--soak", "3000", "--no-progress", "--json", "-"]) == 0
+    captured = capfd.readouterr()
+    data = json.loads(captured.out)
+    assert data["physics_steps"] >= 3000 and data["mechanism"] == "reduced"
+    assert data["closure_max_m"] <= 1e-5 and data["steps_above_threshold"] == 0
+    assert "Closure soak" in captured.err
+
+
+def test_cli_bench_env_reports_both_mechanisms(capsys):
+    assert cli.main(["bench-env", "--steps", "5", "--repeats", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "DeltaHaptic-v0" in text and "full" in text and "reduced" in text and "x full step_fast" in text

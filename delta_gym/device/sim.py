@@ -117,6 +117,11 @@ class DeltaSim:
         self.solver = solver if solver is not None else SolverSettings.for_mechanism(mechanism)
         self.dt_s = 1.0 / physics_hz
         self.closure_tol_m = closure_tol_m
+        #: Running loop-closure statistics of every step since construction (or since you reset them):
+        #: the largest error (m) and the number of steps above ``closure_count_above_m`` (0.01 mm).
+        self.closure_max_m = 0.0
+        self.closure_count = 0
+        self.closure_count_above_m = 1e-5
         self._fk = make_fk_floats(params)
         self.client_id = pb.connect(pb.GUI if gui else pb.DIRECT)
         cid = self.client_id
@@ -472,6 +477,10 @@ class DeltaSim:
         if (a[0] + a[1] + a[2] + p[0] + p[1] + p[2] + v[0] + v[1] + v[2]) * 0.0 != 0.0:
             raise SimulationError(f"simulation produced NaN at t = {self._time_s:.4f} s")
         err = self.closure_error_m()
+        if err > self.closure_max_m:
+            self.closure_max_m = err
+        if err > self.closure_count_above_m:
+            self.closure_count += 1
         if err > self.closure_tol_m:
             raise SimulationError(
                 f"loop closure error {err * 1e3:.3f} mm exceeds {self.closure_tol_m * 1e3:.3f} mm at "

@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from delta_gym.device.description import gravity_torque_truth
+from delta_gym.device.description import DEFAULT_MECHANISM, gravity_torque_truth
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.model.kinematics import forward_kinematics, inverse_kinematics, jacobian
@@ -197,9 +197,14 @@ class ValidationResult:
     statics: StaticsResult
     paper: PaperComparison
     gap: dict[str, np.ndarray]
+    mechanism: str = "reduced"
+    solver: dict = field(default_factory=dict)
+    mechanisms: dict | None = None  # ``comparison.mechanism_comparison``: full vs reduced, responses
 
     def summary(self) -> dict:
         return {
+            "mechanism": self.mechanism,
+            "solver": self.solver,
             "closure": asdict(self.closure),
             "statics": asdict(self.statics),
             "paper_max_diff_per_joint_nm": self.paper.max_diff_per_joint_nm,
@@ -208,15 +213,21 @@ class ValidationResult:
                 "model_median_abs": float(np.median(np.abs(self.gap["model_gap_nm"]))),
                 "sim_max_abs": float(np.abs(self.gap["sim_gap_nm"]).max()),
             },
+            "mechanisms": self.mechanisms,
         }
 
 
 def run_validation(
-    quick: bool = False, solver: SolverSettings | None = None, progress: ProgressHook | None = None
+    quick: bool = False,
+    solver: SolverSettings | None = None,
+    progress: ProgressHook | None = None,
+    mechanism: str = DEFAULT_MECHANISM,
+    compare: bool = True,
 ) -> ValidationResult:
     """Closure in motion, statics, the paper's Figs. 7-9 and the workspace gap on the friction-free
-    device (``quick``: small sizes, a smoke run of about 10 s)."""
-    sim = DeltaSim(drive=DriveParams().ideal(), solver=solver)
+    device (``quick``: small sizes, a smoke run of about 10 s); with ``compare``, the full tree
+    against the reduced tree and both one-step responses (``comparison.mechanism_comparison``)."""
+    sim = DeltaSim(drive=DriveParams().ideal(), solver=solver, mechanism=mechanism)
     try:
         report(progress, "validate", 0, 4)
         closure = closure_in_motion(sim, duration_s=1.0 if quick else 4.0)
@@ -227,6 +238,12 @@ def run_validation(
         report(progress, "validate", 3, 4)
         gap = workspace_gap(sim, n_sim=5 if quick else 100, n_model=2000 if quick else 20000)
         report(progress, "validate", 4, 4)
+        used = asdict(sim.solver)
     finally:
         sim.close()
-    return ValidationResult(closure, statics, paper, gap)
+    mechanisms = None
+    if compare:
+        from delta_gym.device.comparison import mechanism_comparison  # imports this module
+
+        mechanisms = mechanism_comparison(quick=quick, progress=progress)
+    return ValidationResult(closure, statics, paper, gap, mechanism, used, mechanisms)

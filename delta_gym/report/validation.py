@@ -107,7 +107,11 @@ def plot_workspace_gap(gap: dict[str, np.ndarray], path: Path, params: DeltaPara
 def validation_table(result: dict) -> Table:
     """A rich Table of the figures of ``delta_gym.validate.run_validation``."""
     c, s, w = result["closure"], result["statics"], result["workspace_gap_nm"]
-    table = Table(title="PyBullet device against the analytic model (friction-free drive)")
+    solver = result.get("solver") or {}
+    title = "PyBullet device against the analytic model (friction-free drive)"
+    if solver:
+        title += f": {result.get('mechanism')} tree, {solver['iterations']} x {solver['inner_iterations']} sweeps"
+    table = Table(title=title)
     table.add_column("check")
     table.add_column("value", justify="right")
     table.add_row(
@@ -132,4 +136,31 @@ def validation_table(result: dict) -> Table:
         f"max {1e3 * w['model_max_abs']:.2f} mN m, median {1e3 * w['model_median_abs']:.2f} mN m",
     )
     table.add_row("workspace gap: compensator - simulated holding", f"max {1e3 * w['sim_max_abs']:.2f} mN m")
+    mech = result.get("mechanisms")
+    if mech:
+        for name in ("reduced", "full"):
+            m, r = mech[name], mech[name]["response"]
+            sv = m["solver"]
+            label = f"{name} tree ({sv['iterations']} x {sv['inner_iterations']}"
+            label += ", early exit off)" if sv["residual_threshold"] == 0 else ")"
+            table.add_row(
+                f"{label}: 1 ms response-inertia error vs M(alpha), {r['n_poses']} poses",
+                f"max {100 * r['one_ms_max']:.2f} %, median {100 * r['one_ms_median']:.2f} % "
+                f"(x20 step: max {100 * r['one_ms_large_step_max']:.2f} %)",
+            )
+            table.add_row("  20 ms response-inertia error", f"max {100 * r['twenty_ms_max']:.4f} %")
+            table.add_row(
+                "  open loop 0.5 s, spring hand: vs converged full tree",
+                f"{1e3 * m['open_loop_vs_converged_full_at_0p5s_m']:.4f} mm at 0.5 s "
+                f"(max {1e3 * m['open_loop_vs_converged_full_max_m']:.4f} mm)",
+            )
+            table.add_row(
+                "  statics / closure (2 s reaches)",
+                f"{1e3 * m['statics_max_error_nm']:.4f} mN m / {1e3 * m['closure_max_m']:.4f} mm",
+            )
+        table.add_row(
+            "reduced vs full tree, same open-loop torques",
+            f"max {1e3 * mech['reduced_vs_full_open_loop_max_m']:.4f} mm over "
+            f"{1e3 * mech['open_loop_travel_m']:.0f} mm of travel",
+        )
     return table
