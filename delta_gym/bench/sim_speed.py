@@ -345,15 +345,17 @@ def closure_soak(
 ) -> dict:
     """DeltaHaptic-v0 on a friction-free drive under uniform random actions (seeded) for
     ``n_physics_steps`` physics steps; the loop-closure error of every step is recorded by the
-    device (``DeltaSim.closure_max_m``, ``closure_count``). Episodes that end are reset (seeds from
-    ``seed``); simulation errors count as failures."""
+    device (``DeltaSim.closure_max_m``, ``closure_count``). Episodes end at the registered time
+    limit (400 control steps) or on termination and are reset (seeds from ``seed``); simulation
+    errors count as failures."""
     from delta_gym.envs.haptic_env import DeltaHapticEnv
 
     env = DeltaHapticEnv(drive=DriveParams().ideal(), mechanism=mechanism)
     sim = env.sim
     sim.closure_count_above_m = threshold_m
     rng = np.random.default_rng(seed)
-    episodes = failures = steps = 0
+    episode_steps = round(env.episode_s * env.control_hz)  # the registered time limit
+    episodes = terminated = failures = steps = k = 0
     t0 = time.perf_counter()
     try:
         env.reset(seed=seed)
@@ -361,8 +363,11 @@ def closure_soak(
         while steps < n_physics_steps:
             _, _, term, trunc, info = env.step(rng.uniform(-1.0, 1.0, 3).astype(np.float32))
             steps += env.n_substeps
-            if term or trunc:
+            k += 1
+            if term or trunc or k == episode_steps:
+                k = 0
                 episodes += 1
+                terminated += bool(term)
                 failures += "failure" in info and str(info["failure"]).startswith("simulation")
                 env.reset(seed=seed + episodes)
             if progress is not None and steps % 100_000 < env.n_substeps:
@@ -373,6 +378,7 @@ def closure_soak(
         "mechanism": mechanism,
         "physics_steps": steps,
         "episodes": episodes,
+        "terminated_episodes": terminated,
         "simulation_failures": failures,
         "closure_max_m": sim.closure_max_m,
         "steps_above_threshold": sim.closure_count,

@@ -246,4 +246,12 @@ def run_validation(
         from delta_gym.device.comparison import mechanism_comparison  # imports this module
 
         mechanisms = mechanism_comparison(quick=quick, progress=progress)
+        try:
+            import mujoco  # noqa: F401 - optional: the independent model
+        except ImportError:
+            mechanisms["mujoco"] = None
+        else:
+            from delta_gym.device.mujoco_model import mujoco_comparison
+
+            mechanisms["mujoco"] = mujoco_comparison(n_poses=3 if quick else 8)
     return ValidationResult(closure, statics, paper, gap, mechanism, used, mechanisms)

@@ -174,7 +174,10 @@ def soak_table(soak: dict) -> Table:
     table.add_column("measure")
     table.add_column("value", justify="right")
     table.add_row("physics steps", f"{soak['physics_steps']:,}")
-    table.add_row("episodes / simulation failures", f"{soak['episodes']} / {soak['simulation_failures']}")
+    table.add_row(
+        "episodes / terminated early / simulation failures",
+        f"{soak['episodes']} / {soak['terminated_episodes']} / {soak['simulation_failures']}",
+    )
     table.add_row("loop closure, max over every step", f"{1e3 * soak['closure_max_m']:.4f} mm")
     table.add_row(
         f"steps above {1e3 * soak['threshold_m']:g} mm",

@@ -163,4 +163,19 @@ def validation_table(result: dict) -> Table:
             f"max {1e3 * mech['reduced_vs_full_open_loop_max_m']:.4f} mm over "
             f"{1e3 * mech['open_loop_travel_m']:.0f} mm of travel",
         )
+        mj = mech.get("mujoco")
+        if mj is None:
+            table.add_row("MuJoCo model", "not installed (pip install delta-gym[mujoco])")
+        else:
+            for name in ("reduced", "full"):
+                r = mj[name]
+                table.add_row(
+                    f"MuJoCo model of the {name} tree: M(alpha) vs analytic, {mj['n_poses']} poses",
+                    f"max {100 * r['inertia_vs_analytic_max']:.5f} %",
+                )
+                table.add_row(
+                    f"  open loop {mj['duration_s']:g} s: vs the PyBullet default device",
+                    f"{1e3 * r['open_loop_vs_pybullet_default_at_end_m']:.4f} mm at the end "
+                    f"(max {1e3 * r['open_loop_vs_pybullet_default_max_m']:.4f} mm)",
+                )
     return table
