@@ -128,9 +128,14 @@ def train(
         that successive evaluations, and the best-model choice, compare like with like."""
 
         def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            if evaluating:
                 eval_env.seed(EVAL_SEED_BASE + seed)
-            return super()._on_step()
+            ok = super()._on_step()
+            if evaluating:  # the learning curve against wall time (eval time excluded from nothing)
+                with (out / "curve.csv").open("a") as f:
+                    f.write(f"{self.num_timesteps},{time.perf_counter() - t0:.1f},{self.last_mean_reward:.3f}\n")
+            return ok
 
     callbacks = [
         HeldOutEval(
@@ -145,6 +150,7 @@ def train(
             max(1, checkpoint_freq // n_envs), str(out / "checkpoints"), name_prefix=algo, save_vecnormalize=normalize
         ),
     ]
+    (out / "curve.csv").write_text("timesteps,wall_s,eval_mean_return\n")
     t0 = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=progress, tb_log_name=algo)
     wall = time.perf_counter() - t0
