@@ -1,6 +1,7 @@
 """The lumped dynamic model, its identification from excitation data and the 1 kHz feed-forward law."""
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -67,10 +68,24 @@ def test_shipped_dynamics_load_and_bad_files_are_refused(tmp_path):
         load_dynamics(tmp_path / "bad.json")
 
 
-def _state(f_des=(0.0, 0.0, 0.0), time_s=0.0, vel=(0.0, 0.0, 0.0)) -> ServoState:
+def _state(f_des=(0.0, 0.0, 0.0), time_s=0.0, vel=(0.0, 0.0, 0.0)) -> SimpleNamespace:
+    """A fixed stand-in of the loop's ``ServoState`` (a live view of a ServoLoop): the same fields."""
     z = np.zeros(3)
-    qd = np.array([1.0, -1.0, 0.5])
-    return ServoState(time_s, POSE.copy(), qd, np.array([2.0, 0.0, 0.0]), z, np.array(vel), np.array(f_des), z, z, z, z)
+    values = dict(
+        time_s=time_s,
+        alpha_rad=POSE.copy(),
+        alpha_dot_radps=np.array([1.0, -1.0, 0.5]),
+        alpha_ddot_radps2=np.array([2.0, 0.0, 0.0]),
+        handle_pos_m=z,
+        handle_vel_mps=np.array(vel),
+        f_des_n=np.array(f_des),
+        compensator_torque_nm=z,
+        residual_torque_nm=z,
+        law_torque_nm=z,
+        command_torque_nm=z,
+    )
+    assert set(values) == {"time_s", *ServoState.FLOATS}
+    return SimpleNamespace(**values)
 
 
 def test_law_feeds_friction_forward_and_switches_off_in_contact():

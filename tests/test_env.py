@@ -9,12 +9,12 @@ import warnings
 
 import gymnasium as gym
 import numpy as np
-import pybullet as pb
 import pytest
 from gymnasium.utils.env_checker import check_env
 from gymnasium.utils.passive_env_checker import env_render_passive_checker
 
 import delta_gym
+from delta_gym.device.bullet import pb
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.envs.observation import ObservationLayout
 from delta_gym.envs.randomization import RANDOMIZATION

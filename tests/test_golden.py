@@ -3,8 +3,9 @@
 ``tests/data/golden_bench_quick.json`` is ``delta-gym bench --quick`` as it came out of the flat 0.1
 package; the layered package must give the same numbers to 1e-9 (relative, and absolute near zero).
 A change that moves them on purpose (a new default mechanism, say) regenerates the file in the same
-commit and says why (``python tests/test_golden.py`` writes it); so far the identified-dynamics row was
-added (issue 10), every other number is still the 0.1 package's. The golden run leaves out the
+commit and says why (``python tests/test_golden.py`` writes it): the identified-dynamics row was
+added (issue 10), and the reduced spanning tree became the default mechanism (issue 9), which moved
+the numbers; ``DeltaSim(mechanism="full")`` still reproduces the previous file to ~2e-16. The golden run leaves out the
 Z-width search and the extended world (flicks, long reaches, other walls, let-go), which have tests of
 their own, to keep CI short.
 """

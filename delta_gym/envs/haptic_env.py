@@ -27,6 +27,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
@@ -55,6 +56,8 @@ from delta_gym.operator.hand import DEFAULT_ARM, ArmParams, OperatorHand
 from delta_gym.operator.tasks import TASKS, Episode, Task
 from delta_gym.operator.world import VirtualWall
 
+_ZERO3 = (0.0, 0.0, 0.0)
+
 #: Longest episode (s): the task draws the whole motion at reset, a few segments per second.
 MAX_EPISODE_S = 3600.0
 
@@ -82,6 +85,7 @@ class DeltaHapticEnv(gym.Env):
         velocity_cutoff_hz, accel_cutoff_hz: the servo loop's estimators.
         params, drive, arm, solver: the device's geometry, its drive, the operator's arm, the solver;
             ``params``, ``drive`` and ``arm`` also as a dict of fields or a JSON/YAML file path.
+        mechanism: the device's spanning tree, "reduced" (default) or "full" (``DeltaSim``).
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
         task_kwargs: keyword arguments of the named task (a dict or a JSON/YAML file path).
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``).
@@ -112,6 +116,7 @@ class DeltaHapticEnv(gym.Env):
         drive: DriveParams | dict | str | None = None,
         arm: ArmParams | dict | str = DEFAULT_ARM,
         solver: SolverSettings | None = None,
+        mechanism: str = DEFAULT_MECHANISM,
         calibration: str | None = None,
         task_kwargs: dict | str | None = None,
         residual_law: ResidualLaw | None = None,
@@ -164,7 +169,7 @@ class DeltaHapticEnv(gym.Env):
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
         self._closed = False
-        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver)
+        self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
         try:
             self.servo = ServoLoop(self.sim, compensator_obj, velocity_cutoff_hz, accel_cutoff_hz, residual_law)
         except BaseException:
@@ -234,69 +239,78 @@ class DeltaHapticEnv(gym.Env):
         self._require_open()
         if self._episode is None:
             raise DeltaInputError("call reset() before step()")
-        a = as_float_array(action, "action").reshape(-1)
-        if a.shape != (3,) or not np.isfinite(a).all():
+        v = as_float_array(action, "action").reshape(-1).tolist()
+        if len(v) != 3 or (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) != 0.0:  # NaN or inf
             raise DeltaInputError(f"action must be 3 finite values, got {action!r}")
-        a = np.clip(a, -1.0, 1.0)
-        residual = self.residual_limit_nm * a
+        v = [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in v]
+        a = np.array(v)
+        lim = self.residual_limit_nm
         sim, hand, servo, dt = self.sim, self.hand, self.servo, self.dt_s
-        servo.set_residual(residual)
+        servo.set_residual((lim * v[0], lim * v[1], lim * v[2]))
         state = servo.state
+        operator, world_active = self.operator, self._world_active
         err_sq = contact_sq = peak = 0.0
         contact_steps = 0
         saturated = False
         failure = None
-        f_felt = np.zeros(3)
+        f_hand = _ZERO3
         speed_weight = (self.reward.force_scale_n / self.reward.release_speed_scale_mps) ** 2
-        holding = self.operator
+        release_s = self._release_s
+        holding = operator
         try:
+            # The 1 kHz loop on plain floats: hand, servo tick (device step included), force error.
             for _ in range(self.n_substeps):
-                f_des = state.f_des_n
-                holding = self.operator and sim.time_s < self._release_s
-                f_hand = hand.step_fast(dt, sim.handle_pos_m, sim.handle_vel_mps) if holding else np.zeros(3)
+                fd = servo.f_des_floats
+                holding = operator and sim.time_s < release_s
                 if holding:
-                    sim.apply_handle_force_fast(f_hand)
+                    f_hand = hand.step_floats(dt, sim.handle_pos_floats, sim.handle_vel_floats)
+                    sim.apply_handle_force_floats(f_hand[0], f_hand[1], f_hand[2])
+                else:
+                    f_hand = _ZERO3
                 servo.tick()
-                saturated |= bool(sim.saturated.any())
-                f_felt = -f_hand
-                if holding or not self.operator:
-                    e = f_felt - f_des
-                    e2 = float(e @ e)
+                if sim.any_saturated:
+                    saturated = True
+                if holding or not operator:
+                    e0, e1, e2 = -f_hand[0] - fd[0], -f_hand[1] - fd[1], -f_hand[2] - fd[2]
+                    e2 = e0 * e0 + e1 * e1 + e2 * e2
                 else:  # let go: a transparent device leaves the released handle where it is
-                    v = sim.handle_vel_mps
-                    e2 = speed_weight * float(v @ v)
+                    hv = sim.handle_vel_floats
+                    e2 = speed_weight * (hv[0] * hv[0] + hv[1] * hv[1] + hv[2] * hv[2])
                 err_sq += e2
-                if self._world_active and f_des.any():
+                if world_active and (fd[0] != 0.0 or fd[1] != 0.0 or fd[2] != 0.0):
                     contact_sq += e2
                     contact_steps += 1
-                peak = max(peak, e2)
-                self._hand_force = f_hand
+                if e2 > peak:
+                    peak = e2
         except SimulationError as exc:
             failure = f"simulation: {exc}"  # the next reset() rebuilds the world
         except (UnreachablePoseError, SingularPoseError) as exc:
             failure = f"singularity: {exc}"  # the encoders read a pose the compensator cannot handle
+        self._hand_force = np.array(f_hand)
+        f_felt = -self._hand_force
         self._last_action = a
         mean_sq = err_sq / self.n_substeps
         if failure is None:
-            failure = workspace_failure(sim.alpha_rad, self.params)
+            failure = workspace_failure(sim.alpha_floats, self.params)
         terminated = failure is not None
         reward = self.reward.step(mean_sq, a, terminated)
         blown_up = failure is not None and failure.startswith("simulation")
         obs = self.layout.zeros() if blown_up else self._observation()
+        f_des = state.f_des_n
         info = {
             "felt_force_n": f_felt,
-            "f_des_n": state.f_des_n.copy(),
-            "force_error_n": f_felt - state.f_des_n,
+            "f_des_n": f_des,
+            "force_error_n": f_felt - f_des,
             "force_error_rms_n": math.sqrt(mean_sq),
             "force_error_peak_n": math.sqrt(peak),
-            "compensator_torque_nm": state.compensator_torque_nm.copy(),
-            "residual_torque_nm": residual,
-            "total_torque_nm": state.command_torque_nm.copy(),
+            "compensator_torque_nm": state.compensator_torque_nm,
+            "residual_torque_nm": state.residual_torque_nm,
+            "total_torque_nm": state.command_torque_nm,
             "torque_limit_hit": saturated,
-            "handle_pos_m": sim.handle_pos_m.copy(),
-            "handle_vel_mps": sim.handle_vel_mps.copy(),
-            "intended_pos_m": hand.intended[0],
-            "in_contact": bool(self._world_active and self._episode.world.in_contact(state.handle_pos_m)),
+            "handle_pos_m": sim.handle_pos_m,
+            "handle_vel_mps": sim.handle_vel_mps,
+            "intended_pos_m": hand.intended_position_m,
+            "in_contact": bool(world_active and self._episode.world.in_contact(state.handle_pos_m)),
             "contact_error_sq_sum": contact_sq,
             "contact_steps": contact_steps,
             "time_s": sim.time_s,

@@ -37,6 +37,7 @@ from delta_gym.model.kinematics import (
     disk_tips,
     fk_components,
     forward_kinematics,
+    make_fk_floats,
 )
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
@@ -99,6 +100,8 @@ class GravityCompensator:
         self._g = params.gravity_mps2
         self._R = params.disk_radius_m
         self._ab = params.base_radius_m - params.platform_radius_m
+        self._det_tol = 1e-12 * params.bar_length_m**3
+        self._fk = make_fk_floats(params)
 
     def regressor(self, alpha: ArrayLike) -> np.ndarray:
         """Y(alpha) of shape (..., 3 joints, 3 params) with torque(alpha) = Y @ masses.as_array().
@@ -119,8 +122,13 @@ class GravityCompensator:
         J^T = diag(v_i . w_i) V^-T, and V^-T f = (c_i . f / det V) with c_1 = v_2 x v_3 and so on
         (Cramer), which avoids a batched solve.
         """
-        p = self.params
-        (x, y, z), disc, det2 = fk_components(ca, sa, p, xp)
+        xyz, disc, det2 = fk_components(ca, sa, self.params, xp)
+        out, det = self._jt_at(ca, sa, xyz, f)
+        return out, disc, det2, det
+
+    def _jt_at(self, ca, sa, xyz, f):
+        """J^T f with the FK already done (``xyz`` the handle position): (three values, det V)."""
+        x, y, z = xyz
         R, ab = self._R, self._ab
         v = []
         w = []
@@ -135,14 +143,87 @@ class GravityCompensator:
             cross.append((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))
         det = v[0][0] * cross[0][0] + v[0][1] * cross[0][1] + v[0][2] * cross[0][2]
         # det = 0 only at unreachable or singular poses, which _check then reports.
-        if xp is np:
+        if isinstance(det, np.ndarray):
             div = np.where(det != 0, det, 1.0)
         else:
             div = det if det != 0 else 1.0
         for i in range(3):
             vw = v[i][0] * w[i][0] + v[i][1] * w[i][1] + v[i][2] * w[i][2]
             out.append(vw * (cross[i][0] * f[0] + cross[i][1] * f[1] + cross[i][2] * f[2]) / div)
-        return out, disc, det2, det
+        return out, det
+
+    def _jt_at_floats(self, c0, c1, c2, s0, s1, s2, x, y, z, f0, f1, f2):
+        """``_jt_at`` unrolled on floats (bit for bit the same): (t0, t1, t2, det V)."""
+        R, ab = self._R, self._ab
+        S0, S1, S2 = _SIN_PHI_F
+        C0, C1, C2 = _COS_PHI_F
+        r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
+        v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
+        v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
+        v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
+        # c_i = v_{i+1} x v_{i+2}
+        a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
+        a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
+        a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
+        det = v0x * a0x + v0y * a0y + v0z * a0z
+        vw0 = v0x * (R * c0) + v0y * (S0 * R * s0) + v0z * (-C0 * R * s0)
+        vw1 = v1x * (R * c1) + v1y * (S1 * R * s1) + v1z * (-C1 * R * s1)
+        vw2 = v2x * (R * c2) + v2y * (S2 * R * s2) + v2z * (-C2 * R * s2)
+        div = det if det != 0 else 1.0  # det = 0 only at singular poses, which the caller reports
+        return (
+            vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / div,
+            vw1 * (a1x * f0 + a1y * f1 + a1z * f2) / div,
+            vw2 * (a2x * f0 + a2y * f1 + a2z * f2) / div,
+            det,
+        )
+
+    def torque_floats(self, ca, sa, xyz, disc: float, det2: float, force=(0.0, 0.0, 0.0)) -> tuple[float, ...]:
+        """The scalar path for one pose, for the servo loop: cos and sin of the three disk angles
+        (sequences of floats), the FK already computed (``make_fk_floats`` or ``fk_components``:
+        ``xyz``, ``disc``, ``det2``) and the handle force (three floats). No input checks beyond
+        reachability and singularity; returns three floats (N m). The same arithmetic as
+        ``torque`` on one pose."""
+        if disc < 0 or abs(det2) <= 1e-12:
+            raise UnreachablePoseError(f"GravityCompensator: alpha out of reach (cos {list(ca)}, sin {list(sa)})")
+        g = self._g
+        m = self.masses
+        c0, c1, c2 = ca
+        s0, s1, s2 = sa
+        t0, t1, t2, det = self._jt_at_floats(
+            c0,
+            c1,
+            c2,
+            s0,
+            s1,
+            s2,
+            xyz[0],
+            xyz[1],
+            xyz[2],
+            0.0 + force[0],
+            0.0 + force[1],
+            g * m.lower_mass_kg + force[2],
+        )
+        if abs(det) < self._det_tol:
+            raise SingularPoseError("GravityCompensator: V is singular")
+        R, md, mu = self._R, m.disk_moment_kgm, m.upper_mass_kg
+        C0, C1, C2 = _COS_PHI_F
+        return (
+            g * C0 * (md * c0 - mu * R * s0) + t0,
+            g * C1 * (md * c1 - mu * R * s1) + t1,
+            g * C2 * (md * c2 - mu * R * s2) + t2,
+        )
+
+    def torque_scalar(self, a0: float, a1: float, a2: float, fx=0.0, fy=0.0, fz=0.0) -> tuple[float, ...]:
+        """``torque`` of one pose on plain floats (disk angles in rad, force in N), returning three
+        floats: a few microseconds, for inner loops. Raises like ``torque`` on unreachable,
+        singular or non-finite input."""
+        # x - x is 0.0 for every finite x and NaN for NaN or inf: one test for all six inputs
+        if (a0 - a0) + (a1 - a1) + (a2 - a2) + (fx - fx) + (fy - fy) + (fz - fz) != 0.0:
+            raise DeltaInputError(f"alpha and force must be finite, got {(a0, a1, a2)}, {(fx, fy, fz)}")
+        cos, sin = math.cos, math.sin
+        ca, sa = (cos(a0), cos(a1), cos(a2)), (sin(a0), sin(a1), sin(a2))
+        x, y, z, disc, det2 = self._fk(ca[0], ca[1], ca[2], sa[0], sa[1], sa[2])
+        return self.torque_floats(ca, sa, (x, y, z), disc, det2, (fx, fy, fz))
 
     def _check(self, disc, det2, det) -> None:
         bad = (np.asarray(disc) < 0) | (np.abs(det2) <= 1e-12)
@@ -164,32 +245,12 @@ class GravityCompensator:
         a = [float(v) for v in alpha]
         if not all(math.isfinite(v) for v in a):
             raise DeltaInputError(f"alpha has NaN or infinite values: {alpha}")
-        f = [0.0, 0.0, self._g * self.masses.lower_mass_kg]
+        fa = [0.0, 0.0, 0.0]
         if force is not None:
             fa = [float(v) for v in as_float_array(force, "force").reshape(-1)]
             if len(fa) != 3 or not all(math.isfinite(v) for v in fa):
                 raise DeltaInputError(f"force must be 3 finite values, got {force}")
-            f = [f[0] + fa[0], f[1] + fa[1], f[2] + fa[2]]
-        return self._torque_floats(a, f)
-
-    def torque_fast(self, alpha: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """``torque(alpha, force)`` for one pose without input checks, for the 1 kHz servo loop:
-        ``alpha`` and ``force`` are finite float arrays of shape (3,) (the caller guarantees it)."""
-        g_force = self._g * self.masses.lower_mass_kg
-        return self._torque_floats(
-            [float(alpha[0]), float(alpha[1]), float(alpha[2])],
-            [0.0 + float(force[0]), 0.0 + float(force[1]), g_force + float(force[2])],
-        )
-
-    def _torque_floats(self, a: list[float], f: list[float]) -> np.ndarray:
-        ca = [math.cos(v) for v in a]
-        sa = [math.sin(v) for v in a]
-        out, disc, det2, det = self._jt_components(ca, sa, f, math)
-        self._check(disc, det2, det)
-        m, g, R = self.masses, self._g, self._R
-        return np.array(
-            [g * _COS_PHI_F[i] * (m.disk_moment_kgm * ca[i] - m.upper_mass_kg * R * sa[i]) + out[i] for i in range(3)]
-        )
+        return np.array(self.torque_scalar(a[0], a[1], a[2], fa[0], fa[1], fa[2]))
 
     def torque(self, alpha: ArrayLike, force: ArrayLike | None = None) -> np.ndarray:
         """Motor torques T (N m, shape (..., 3)) of eq. (19): hold the device against gravity and

@@ -19,16 +19,18 @@ DeltaHaptic-v0: &sac
   policy: MlpPolicy
   learning_rate: 0.0003
   buffer_size: 300000
-  batch_size: 256
+  batch_size: 128  # with the smaller net: a gradient step 3.4x cheaper than 256 x [128, 128] (measured, docs/fast-device.md)
   learning_starts: 500
   gamma: 0.9
   tau: 0.01
-  train_freq: 1
+  # one gradient step per 4 transitions (2 envs, every 2nd vector step): gradient steps were 2/3 of the
+  # wall time at one per 2 transitions, and the short-run learning curves did not suffer (docs/fast-device.md)
+  train_freq: 2
   gradient_steps: 1
   ent_coef: auto_0.01
   target_entropy: -6.0
   use_sde: false
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -2.0}
   env_kwargs: {}
   env_wrapper: null  # e.g. a gymnasium wrapper's dotted name, or [{name: kwargs}, ...]
   # frame_stack: 2   # the zoo's observation stacking; not set: the benchmark feeds single observations
