@@ -13,10 +13,10 @@ import tempfile
 
 import gymnasium as gym
 import numpy as np
-import pybullet as pb
 import pytest
 
 import delta_gym  # noqa: F401
+from delta_gym.device.bullet import pb
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.envs.reward import Reward

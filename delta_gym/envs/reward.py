@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from delta_gym.errors import check_nonnegative, check_positive
-from delta_gym.model.kinematics import singularity_measures
+from delta_gym.model.kinematics import _COS_PHI_F, _SIN_PHI_F, make_fk_floats
 from delta_gym.model.params import DeltaParams
 
 #: Travel beyond the joint limits that ends an episode (rad).
@@ -56,14 +56,82 @@ class Reward:
         return reward - self.failure_penalty if failed else reward
 
 
-def workspace_failure(alpha_rad: np.ndarray, params: DeltaParams) -> str | None:
+def workspace_failure(alpha_rad, params: DeltaParams) -> str | None:
     """Why the true device state ends the episode, or None: joints beyond their limits by more
     than OVERTRAVEL_RAD (the operator overshot a target near the edge), or a pose near a
-    singularity (J's condition number above MAX_CONDITION, or off the working branch)."""
-    a, p = alpha_rad, params
-    if (a < p.alpha_min_rad - OVERTRAVEL_RAD).any() or (a > p.alpha_max_rad + OVERTRAVEL_RAD).any():
-        return f"workspace: joint angles {np.round(np.rad2deg(a), 1).tolist()} deg beyond the joint limits"
-    m = singularity_measures(a, p)
-    if not (m["condition"] < MAX_CONDITION) or (m["vw"] <= 0).any():
-        return f"singularity: cond(J) = {float(m['condition']):.1f} at alpha = {np.round(a, 3).tolist()} rad"
+    singularity (J's condition number above MAX_CONDITION, or off the working branch).
+
+    On plain floats (``alpha_rad``: any three values): the decisions of ``singularity_measures``
+    (an SVD) from the closed-form eigenvalues of J^T J (``condition_floats``), in a few microseconds."""
+    a0, a1, a2 = float(alpha_rad[0]), float(alpha_rad[1]), float(alpha_rad[2])
+    lo, hi = params.alpha_min_rad - OVERTRAVEL_RAD, params.alpha_max_rad + OVERTRAVEL_RAD
+    if not (lo <= a0 <= hi and lo <= a1 <= hi and lo <= a2 <= hi):
+        deg = [round(math.degrees(v), 1) for v in (a0, a1, a2)]
+        return f"workspace: joint angles {deg} deg beyond the joint limits"
+    cond, vw_ok = condition_floats(a0, a1, a2, params)
+    if not (cond < MAX_CONDITION) or not vw_ok:
+        return f"singularity: cond(J) = {cond:.1f} at alpha = {[round(v, 3) for v in (a0, a1, a2)]} rad"
     return None
+
+
+_FK_CACHE: dict[int, tuple[DeltaParams, object]] = {}
+
+
+def _fk_for(params: DeltaParams):
+    hit = _FK_CACHE.get(id(params))
+    if hit is None or hit[0] is not params:
+        hit = (params, make_fk_floats(params))
+        _FK_CACHE[id(params)] = hit
+    return hit[1]
+
+
+def condition_floats(a0: float, a1: float, a2: float, params: DeltaParams) -> tuple[float, bool]:
+    """(cond(J), all v_i . w_i > 0) of one pose on floats; cond is inf where the FK fails or V is
+    singular (``jacobian_masked``'s test). J = V^-1 diag(v_i . w_i) has columns
+    (v_j x v_k) (v_i . w_i) / det V, so J^T J is a Gram matrix of three cross products; cond(J) is
+    the square root of the ratio of its extreme eigenvalues (trigonometric solution of the cubic)."""
+    cos, sin = math.cos, math.sin
+    c0, c1, c2, s0, s1, s2 = cos(a0), cos(a1), cos(a2), sin(a0), sin(a1), sin(a2)
+    x, y, z, disc, det2 = _fk_for(params)(c0, c1, c2, s0, s1, s2)
+    if not (disc >= 0.0 and abs(det2) > 1e-12):
+        return math.inf, False
+    R, ab = params.disk_radius_m, params.base_radius_m - params.platform_radius_m
+    S0, S1, S2 = _SIN_PHI_F
+    C0, C1, C2 = _COS_PHI_F
+    r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
+    v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
+    v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
+    v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
+    vw0 = v0x * R * c0 + v0y * S0 * R * s0 - v0z * C0 * R * s0
+    vw1 = v1x * R * c1 + v1y * S1 * R * s1 - v1z * C1 * R * s1
+    vw2 = v2x * R * c2 + v2y * S2 * R * s2 - v2z * C2 * R * s2
+    vw_ok = vw0 > 0 and vw1 > 0 and vw2 > 0
+    a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
+    a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
+    a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
+    det = v0x * a0x + v0y * a0y + v0z * a0z
+    if not abs(det) > 1e-12 * params.bar_length_m**3:
+        return math.inf, vw_ok
+    # Gram matrix G_ij = (c_i . c_j) vw_i vw_j of the columns c_i vw_i (the 1/det^2 cancels in the ratio)
+    g00 = (a0x * a0x + a0y * a0y + a0z * a0z) * vw0 * vw0
+    g11 = (a1x * a1x + a1y * a1y + a1z * a1z) * vw1 * vw1
+    g22 = (a2x * a2x + a2y * a2y + a2z * a2z) * vw2 * vw2
+    g01 = (a0x * a1x + a0y * a1y + a0z * a1z) * vw0 * vw1
+    g02 = (a0x * a2x + a0y * a2y + a0z * a2z) * vw0 * vw2
+    g12 = (a1x * a2x + a1y * a2y + a1z * a2z) * vw1 * vw2
+    q = (g00 + g11 + g22) / 3.0
+    p1 = g01 * g01 + g02 * g02 + g12 * g12
+    d0, d1, d2 = g00 - q, g11 - q, g22 - q
+    p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
+    if p2 <= 1e-30 * q * q:
+        return 1.0, vw_ok
+    p = math.sqrt(p2 / 6.0)
+    # det(B) / 2 with B = (G - q I) / p
+    detb = d0 * (d1 * d2 - g12 * g12) - g01 * (g01 * d2 - g12 * g02) + g02 * (g01 * g12 - d1 * g02)
+    r = max(-1.0, min(1.0, detb / (2.0 * p**3)))
+    phi = math.acos(r) / 3.0
+    lam_max = q + 2.0 * p * math.cos(phi)
+    lam_min = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    if not lam_min > 0.0:
+        return math.inf, vw_ok
+    return math.sqrt(lam_max / lam_min), vw_ok
