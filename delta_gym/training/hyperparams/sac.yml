@@ -19,7 +19,7 @@ DeltaHaptic-v0: &sac
   policy: MlpPolicy
   learning_rate: 0.0003
   buffer_size: 300000
-  batch_size: 128  # with the smaller net: a gradient step 3.4x cheaper than 256 x [128, 128] (measured, docs/fast-device.md)
+  batch_size: 256
   learning_starts: 500
   gamma: 0.9
   tau: 0.01
@@ -30,7 +30,8 @@ DeltaHaptic-v0: &sac
   ent_coef: auto_0.01
   target_entropy: -6.0
   use_sde: false
-  policy_kwargs: {net_arch: [64, 64], log_std_init: -2.0}
+  # 64 x 64 with batch 128 was 3.4x cheaper per gradient step but learned far less (README, training wall time)
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
   env_kwargs: {}
   env_wrapper: null  # e.g. a gymnasium wrapper's dotted name, or [{name: kwargs}, ...]
   # frame_stack: 2   # the zoo's observation stacking; not set: the benchmark feeds single observations
