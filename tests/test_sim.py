@@ -154,7 +154,7 @@ def test_friction_holds_below_coulomb_and_slips_above(real):
         real.step(g + [0.5 * coulomb, 0.0, 0.0])
     # Stiction holds to a few encoder counts in 0.2 s: the iterative solve leaves a small residual
     # velocity in the friction rows (0.3 mrad in 0.2 s on the reduced tree at 2/8, 0.1 mrad on the
-    # full tree at 25/4; see docs/fast-device.md)
+    # full tree at 25/4; see the README, "Solver settings")
     assert np.abs(real.alpha_rad - POSE).max() < 2 * res
     real.reset(POSE)
     for _ in range(200):

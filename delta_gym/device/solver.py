@@ -50,5 +50,5 @@ class SolverSettings:
 #: outer iterations at the same number of sweeps). 32 sweeps: the cheapest measured setting that
 #: keeps the loop closure under 0.01 mm in the 1M-step soak under random actions (16 sweeps reach
 #: 0.033 mm there, at the workspace's edge under 1.6 N m). Measured by ``delta-gym bench-sim`` and
-#: ``delta-gym validate`` (see docs/fast-device.md).
+#: ``delta-gym validate`` (see the README, "Solver settings").
 REDUCED_SOLVER = SolverSettings(iterations=2, inner_iterations=16, residual_threshold=0.0)

@@ -24,7 +24,7 @@ DeltaHaptic-v0: &sac
   gamma: 0.9
   tau: 0.01
   # one gradient step per 4 transitions (2 envs, every 2nd vector step): gradient steps were 2/3 of the
-  # wall time at one per 2 transitions, and the short-run learning curves did not suffer (docs/fast-device.md)
+  # wall time at one per 2 transitions, and the short-run learning curves did not suffer (README, "Training wall time")
   train_freq: 2
   gradient_steps: 1
   ent_coef: auto_0.01
