@@ -141,30 +141,38 @@ class WallTask(Task):
             return self._sample_floor(rng, duration_s)
         return self._sample_oriented(rng, duration_s)
 
+    def _taps(
+        self, rng: np.random.Generator, start: np.ndarray, duration_s: float, target_of
+    ) -> MinimumJerkPath | None:
+        """Reaches from ``start`` alternately into the wall and back out, ``target_of(here, inward)``
+        drawing each target, until ``duration_s`` is filled; None if a reach leaves the usable workspace."""
+        targets, reaches, pauses = [], [], []
+        t, here, inward = 0.0, start, True
+        while t < duration_s:
+            target = target_of(here, inward)
+            if not safe_segments(here, target, self.params, TARGET_MARGIN_RAD):
+                return None
+            targets.append(target)
+            reaches.append(rng.uniform(*self.reach_time_s))
+            pauses.append(rng.uniform(*self.pause_s))
+            t += reaches[-1] + pauses[-1]
+            here, inward = target, not inward
+        return MinimumJerkPath.from_reaches(start, targets, reaches, pauses)
+
     def _sample_floor(self, rng: np.random.Generator, duration_s: float) -> Episode:
         for _ in range(50):
             start = random_start(rng, self.params)
             wall_z = start[2] - rng.uniform(0.01, 0.03)
-            targets, reaches, pauses = [], [], []
-            t, here, down = 0.0, start, True
-            ok = True
-            while t < duration_s:
+
+            def target_of(here: np.ndarray, down: bool, wall_z: float = wall_z) -> np.ndarray:
                 xy = here[:2] + rng.uniform(-0.01, 0.01, size=2)
                 z = wall_z - rng.uniform(*self.depth_m) if down else wall_z + rng.uniform(0.01, 0.02)
-                target = np.array([xy[0], xy[1], z])
-                if not safe_segments(here, target, self.params, TARGET_MARGIN_RAD):
-                    ok = False
-                    break
-                targets.append(target)
-                reaches.append(rng.uniform(*self.reach_time_s))
-                pauses.append(rng.uniform(*self.pause_s))
-                t += reaches[-1] + pauses[-1]
-                here, down = target, not down
-            if ok:
-                motion = MinimumJerkPath.from_reaches(start, targets, reaches, pauses)
+                return np.array([xy[0], xy[1], z])
+
+            motion = self._taps(rng, start, duration_s, target_of)
+            if motion is not None:
                 k, b = self._wall_constants(rng)
-                wall = VirtualWall([0.0, 0.0, wall_z], [0.0, 0.0, 1.0], k, b)
-                return Episode(start, motion, wall)
+                return Episode(start, motion, VirtualWall([0.0, 0.0, wall_z], [0.0, 0.0, 1.0], k, b))
         raise MotionGenerationError("no usable wall episode found")
 
     def _sample_oriented(self, rng: np.random.Generator, duration_s: float) -> Episode:
@@ -177,23 +185,14 @@ class WallTask(Task):
             t1 /= np.linalg.norm(t1)
             t2 = np.cross(n, t1)
             point = start - rng.uniform(0.01, 0.03) * n
-            targets, reaches, pauses = [], [], []
-            t, here, inward = 0.0, start, True
-            ok = True
-            while t < duration_s:
+
+            def target_of(here: np.ndarray, inward: bool, point=point, n=n, t1=t1, t2=t2) -> np.ndarray:
                 side = (here - point) - ((here - point) @ n) * n + rng.uniform(-0.01, 0.01, size=2) @ np.stack([t1, t2])
                 depth = -rng.uniform(*self.depth_m) if inward else rng.uniform(0.01, 0.02)
-                target = point + side + depth * n
-                if not safe_segments(here, target, self.params, TARGET_MARGIN_RAD):
-                    ok = False
-                    break
-                targets.append(target)
-                reaches.append(rng.uniform(*self.reach_time_s))
-                pauses.append(rng.uniform(*self.pause_s))
-                t += reaches[-1] + pauses[-1]
-                here, inward = target, not inward
-            if ok:
-                motion = MinimumJerkPath.from_reaches(start, targets, reaches, pauses)
+                return point + side + depth * n
+
+            motion = self._taps(rng, start, duration_s, target_of)
+            if motion is not None:
                 k, b = self._wall_constants(rng)
                 return Episode(start, motion, VirtualWall(point, n, k, b))
         raise MotionGenerationError("no usable wall episode found")
