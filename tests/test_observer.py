@@ -83,3 +83,24 @@ def test_observer_output_is_zero_at_rest_without_a_force(every):
     for _ in range(50):
         out = obs.update(POSE, exact.torque(POSE))
     assert np.abs(out).max() < 1e-9
+
+
+def test_env_puts_the_observer_estimate_in_the_observation():
+    """observer=True: 27 values, the last three the estimate, which follows a wall's normal force."""
+    from delta_gym.envs.haptic_env import DeltaHapticEnv
+
+    env = DeltaHapticEnv(task="wall", observer=True, compensator="calibrated")
+    try:
+        obs, _ = env.reset(seed=1)
+        assert obs.shape == env.observation_space.shape == (27,)
+        assert env.layout.names[-1] == "hand_force_est_n"
+        est, true = [], []
+        for _ in range(400):
+            obs, _, term, trunc, info = env.step(np.zeros(3, dtype=np.float32))
+            est.append(env.layout.decode(obs)["hand_force_est_n"][2])
+            true.append(-info["felt_force_n"][2])
+            if term or trunc:
+                break
+        assert np.corrcoef(est[50:], true[50:])[0, 1] > 0.8  # measured 0.94 along the wall's normal
+    finally:
+        env.close()

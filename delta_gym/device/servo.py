@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from delta_gym.device.observer import ForceObserver
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError, check_number
 from delta_gym.model.kinematics import fk_components, make_fk_floats
@@ -70,6 +71,7 @@ class ServoState:
         "residual_torque_nm": "_res",
         "law_torque_nm": "_law",
         "command_torque_nm": "_cmd",
+        "hand_force_est_n": "_fhat",
     }
 
     def __init__(self, loop: ServoLoop) -> None:
@@ -93,6 +95,7 @@ class ServoState:
     residual_torque_nm = property(lambda self: np.array(self._loop._res))
     law_torque_nm = property(lambda self: np.array(self._loop._law))
     command_torque_nm = property(lambda self: np.array(self._loop._cmd))
+    hand_force_est_n = property(lambda self: np.array(self._loop._fhat))  # the observer's, zero without one
 
 
 class ResidualLaw(Protocol):
@@ -153,6 +156,8 @@ class ServoLoop:
         compensator: the static compensator of step 5.
         velocity_cutoff_hz, accel_cutoff_hz: cutoffs of the velocity and acceleration estimates.
         residual_law: an optional 1 kHz residual law (see ``ResidualLaw``).
+        observer: an optional virtual force sensor (``device.observer.ForceObserver``) updated every
+            tick before the reading, its estimate in ``ServoState.hand_force_est_n``.
     """
 
     def __init__(
@@ -162,6 +167,7 @@ class ServoLoop:
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
         residual_law: ResidualLaw | None = None,
+        observer: ForceObserver | None = None,
     ) -> None:
         if not isinstance(sim, DeltaSim):
             raise DeltaInputError(f"sim must be a DeltaSim, got {type(sim).__name__}")
@@ -177,6 +183,8 @@ class ServoLoop:
         self.sim = sim
         self.compensator = compensator
         self.residual_law = residual_law
+        self.observer = observer
+        self._fhat = _ZERO3
         dt = sim.dt_s
         self._dt = dt
         self._fk = make_fk_floats(sim.params)
@@ -209,6 +217,9 @@ class ServoLoop:
         self.force_field = force_field
         a = self.sim.encoder_floats()
         self._enc_prev = a
+        self._fhat = _ZERO3
+        if self.observer is not None:
+            self.observer.reset(np.array(a))
         self._pos = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
         self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
@@ -225,7 +236,11 @@ class ServoLoop:
 
     def tick(self) -> None:
         """Command the drive, step the device once, read it and compute the next command."""
-        self.sim.step_fast(self._cmd)
+        cmd = self._cmd
+        self.sim.step_fast(cmd)
+        if self.observer is not None:
+            f = self.observer.update(np.array(self.sim.encoder_floats()), np.array(cmd))
+            self._fhat = (float(f[0]), float(f[1]), float(f[2]))
         self._sense()
 
     def _command(self) -> None:

@@ -29,6 +29,7 @@ from gymnasium import spaces
 
 from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
+from delta_gym.device.observer import ForceObserver
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.observation import ObservationLayout
@@ -49,6 +50,7 @@ from delta_gym.errors import (
     check_positive,
 )
 from delta_gym.model.config import as_config, as_kwargs
+from delta_gym.model.dynamics import load_dynamics
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
@@ -78,6 +80,9 @@ class DeltaHapticEnv(gym.Env):
         force_scale_n, action_penalty, failure_penalty, max_step_cost: the reward (``reward.Reward``).
         randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
         force_sensor: add the measured hand force to the observation.
+        observer: run the virtual force sensor (``device.observer.ForceObserver``: encoders, commands,
+            M(alpha), the compensator's gravity model, the identified friction) in the servo loop and
+            add its estimate of the hand force to the observation.
         operator: False releases the handle (no hand force): for drift measurements. A task's episode
             may also let go mid-episode (``Episode.release_s``) and bring its own operator
             (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
@@ -109,6 +114,7 @@ class DeltaHapticEnv(gym.Env):
         max_step_cost: float = 10.0,
         randomize: bool = False,
         force_sensor: bool = False,
+        observer: bool = False,
         operator: bool = True,
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
@@ -138,7 +144,13 @@ class DeltaHapticEnv(gym.Env):
             # (so that Gymnasium's check_env, which makes every declared render mode, passes).
             gym.logger.warn("render_mode='human' needs a display (DISPLAY is unset): running without a window")
             gui = False
-        for name, flag in (("randomize", randomize), ("force_sensor", force_sensor), ("operator", operator)):
+        flags = (
+            ("randomize", randomize),
+            ("force_sensor", force_sensor),
+            ("operator", operator),
+            ("observer", observer),
+        )
+        for name, flag in flags:
             if not isinstance(flag, bool | np.bool_):
                 raise DeltaInputError(f"{name} must be True or False, got {flag!r}")
         params = as_config(params, DeltaParams, "params")
@@ -165,19 +177,23 @@ class DeltaHapticEnv(gym.Env):
         self.dt_s = 1.0 / physics_hz
         self.randomize = bool(randomize)
         self.force_sensor = bool(force_sensor)
+        self.observer = bool(observer)
         self.operator = bool(operator)
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
         self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
         try:
-            self.servo = ServoLoop(self.sim, compensator_obj, velocity_cutoff_hz, accel_cutoff_hz, residual_law)
+            observer_obj = _force_observer(self.sim, compensator_obj) if self.observer else None
+            self.servo = ServoLoop(
+                self.sim, compensator_obj, velocity_cutoff_hz, accel_cutoff_hz, residual_law, observer_obj
+            )
         except BaseException:
             self.sim.close()
             raise
         self.arm = arm
         self.hand = OperatorHand(arm)
-        self.layout = ObservationLayout(self.nominal_drive.joint_torque_limit_nm, self.force_sensor)
+        self.layout = ObservationLayout(self.nominal_drive.joint_torque_limit_nm, self.force_sensor, self.observer)
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.renderer = EpisodeRenderer(self.sim, render_size)
@@ -358,6 +374,21 @@ def _render_size(size: object) -> tuple[int, int]:
     except (TypeError, ValueError):
         raise DeltaInputError(f"render_size must be a pair (width, height) of pixels, got {size!r}") from None
     return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
+
+
+def _force_observer(sim: DeltaSim, gravity) -> ForceObserver:
+    """The virtual force sensor of what this device's controller knows: its gravity model, the shipped
+    identified friction, M(alpha) from its geometry, its drive's rotor, limit and encoders."""
+    d = sim.drive
+    return ForceObserver(
+        sim.params,
+        gravity,
+        load_dynamics(),
+        d.reflected_inertia_kgm2,
+        d.joint_torque_limit_nm,
+        d.joint_resolution_rad,
+        sim.dt_s,
+    )
 
 
 def _display_available() -> bool:

@@ -29,7 +29,7 @@ class ObsField:
     scale: float = 1.0
 
 
-def _fields(torque_bound_nm: float, force_sensor: bool) -> tuple[ObsField, ...]:
+def _fields(torque_bound_nm: float, force_sensor: bool, observer: bool = False) -> tuple[ObsField, ...]:
     fields = (
         ObsField("alpha_rad", np.pi, "rad", "encoder angles"),
         ObsField("alpha_dot_radps", 50.0, "rad/s", "joint speed estimate (50 Hz low-pass)"),
@@ -44,21 +44,26 @@ def _fields(torque_bound_nm: float, force_sensor: bool) -> tuple[ObsField, ...]:
     )
     if force_sensor:
         fields += (ObsField("hand_force_n", 100.0, "N", "measured force of the hand on the handle"),)
+    if observer:
+        fields += (ObsField("hand_force_est_n", 100.0, "N", "the virtual force sensor's estimate of that force"),)
     return fields
 
 
 class ObservationLayout:
-    """The named layout of a ``DeltaHapticEnv`` observation (24 values; 27 with a force sensor).
+    """The named layout of a ``DeltaHapticEnv`` observation (24 values; 3 more with a force sensor,
+    3 more with the virtual force sensor).
 
     Args:
         torque_limit_nm: the drive's torque limit at the disks; the compensator entry is bounded at
             twice that.
         force_sensor: add the measured hand force.
+        observer: add the virtual force sensor's estimate (``device.observer``).
     """
 
-    def __init__(self, torque_limit_nm: float, force_sensor: bool = False) -> None:
+    def __init__(self, torque_limit_nm: float, force_sensor: bool = False, observer: bool = False) -> None:
         self.force_sensor = bool(force_sensor)
-        self.fields = _fields(2.0 * float(torque_limit_nm), self.force_sensor)
+        self.observer = bool(observer)
+        self.fields = _fields(2.0 * float(torque_limit_nm), self.force_sensor, self.observer)
         self.slices = {f.name: slice(3 * k, 3 * k + 3) for k, f in enumerate(self.fields)}
         self.size = 3 * len(self.fields)
         self.bound = np.asarray([f.bound for f in self.fields for _ in range(3)], dtype=np.float32)
