@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from delta_gym.errors import check_nonnegative, check_positive
-from delta_gym.model.kinematics import _COS_PHI_F, _SIN_PHI_F, make_fk_floats
+from delta_gym.model.kinematics import limb_cross_floats, make_fk_floats
 from delta_gym.model.params import DeltaParams
 
 #: Travel beyond the joint limits that ends an episode (rad).
@@ -95,21 +95,10 @@ def condition_floats(a0: float, a1: float, a2: float, params: DeltaParams) -> tu
     x, y, z, disc, det2 = _fk_for(params)(c0, c1, c2, s0, s1, s2)
     if not (disc >= 0.0 and abs(det2) > 1e-12):
         return math.inf, False
-    R, ab = params.disk_radius_m, params.base_radius_m - params.platform_radius_m
-    S0, S1, S2 = _SIN_PHI_F
-    C0, C1, C2 = _COS_PHI_F
-    r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
-    v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
-    v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
-    v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
-    vw0 = v0x * R * c0 + v0y * S0 * R * s0 - v0z * C0 * R * s0
-    vw1 = v1x * R * c1 + v1y * S1 * R * s1 - v1z * C1 * R * s1
-    vw2 = v2x * R * c2 + v2y * S2 * R * s2 - v2z * C2 * R * s2
+    a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z, det, vw0, vw1, vw2 = limb_cross_floats(
+        c0, c1, c2, s0, s1, s2, x, y, z, params.disk_radius_m, params.base_radius_m - params.platform_radius_m
+    )
     vw_ok = vw0 > 0 and vw1 > 0 and vw2 > 0
-    a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
-    a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
-    a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
-    det = v0x * a0x + v0y * a0y + v0z * a0z
     if not abs(det) > 1e-12 * params.bar_length_m**3:
         return math.inf, vw_ok
     # Gram matrix G_ij = (c_i . c_j) vw_i vw_j of the columns c_i vw_i (the 1/det^2 cancels in the ratio)

@@ -37,6 +37,7 @@ from delta_gym.model.kinematics import (
     disk_tips,
     fk_components,
     forward_kinematics,
+    limb_cross_floats,
     make_fk_floats,
 )
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
@@ -154,21 +155,9 @@ class GravityCompensator:
 
     def _jt_at_floats(self, c0, c1, c2, s0, s1, s2, x, y, z, f0, f1, f2):
         """``_jt_at`` unrolled on floats (bit for bit the same): (t0, t1, t2, det V)."""
-        R, ab = self._R, self._ab
-        S0, S1, S2 = _SIN_PHI_F
-        C0, C1, C2 = _COS_PHI_F
-        r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
-        v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
-        v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
-        v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
-        # c_i = v_{i+1} x v_{i+2}
-        a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
-        a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
-        a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
-        det = v0x * a0x + v0y * a0y + v0z * a0z
-        vw0 = v0x * (R * c0) + v0y * (S0 * R * s0) + v0z * (-C0 * R * s0)
-        vw1 = v1x * (R * c1) + v1y * (S1 * R * s1) + v1z * (-C1 * R * s1)
-        vw2 = v2x * (R * c2) + v2y * (S2 * R * s2) + v2z * (-C2 * R * s2)
+        a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z, det, vw0, vw1, vw2 = limb_cross_floats(
+            c0, c1, c2, s0, s1, s2, x, y, z, self._R, self._ab
+        )
         div = det if det != 0 else 1.0  # det = 0 only at singular poses, which the caller reports
         return (
             vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / div,
