@@ -11,7 +11,7 @@ from delta_gym.device.identification import fit_dynamics, identify, zero_phase_l
 from delta_gym.device.servo import ServoState
 from delta_gym.errors import DeltaInputError
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics, regressor
-from delta_gym.model.kinematics import jacobian
+from delta_gym.model.kinematics import forward_kinematics, jacobian
 from delta_gym.model.statics import make_compensator
 
 POSE = np.array([0.2, -0.1, 0.3])
@@ -76,7 +76,7 @@ def _state(f_des=(0.0, 0.0, 0.0), time_s=0.0, vel=(0.0, 0.0, 0.0)) -> SimpleName
         alpha_rad=POSE.copy(),
         alpha_dot_radps=np.array([1.0, -1.0, 0.5]),
         alpha_ddot_radps2=np.array([2.0, 0.0, 0.0]),
-        handle_pos_m=z,
+        handle_pos_m=forward_kinematics(POSE),  # the loop's FK of the encoder angles
         handle_vel_mps=np.array(vel),
         f_des_n=np.array(f_des),
         compensator_torque_nm=z,

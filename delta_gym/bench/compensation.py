@@ -31,6 +31,7 @@ import numpy as np
 
 from delta_gym.bench.zwidth import ZWidthConfig, z_width
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
+from delta_gym.control.base import controller_env_kwargs
 from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
@@ -155,12 +156,7 @@ def evaluate_controller(
     sensor = bool(getattr(controller, "force_sensor", False))
     out: dict = {"controller": controller.name, "compensator": comp, "force_sensor": sensor}
     # What every env of this controller shares: its compensator, sensor and 1 kHz law.
-    common = {
-        "compensator": comp,
-        "calibration": calibration,
-        "force_sensor": sensor,
-        "residual_law": getattr(controller, "residual_law", None),
-    }
+    common = {**controller_env_kwargs(controller), "calibration": calibration}
     if params is not None:
         common["params"] = params
     task_params = {} if params is None else {"params": params}

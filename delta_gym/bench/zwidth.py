@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from delta_gym.control import Controller
+from delta_gym.control.base import controller_env_kwargs
 from delta_gym.device.identification import zero_phase_lowpass
 from delta_gym.device.servo import ResidualLaw, ServoState
 from delta_gym.envs.haptic_env import DeltaHapticEnv
@@ -80,11 +81,9 @@ def wall_is_stable(
     probe = _ForceProbe(getattr(controller, "residual_law", None))
     env = DeltaHapticEnv(
         task=task,
-        compensator=controller.compensator,
         calibration=calibration,
-        force_sensor=bool(getattr(controller, "force_sensor", False)),
         episode_s=cfg.episode_s,
-        residual_law=probe,
+        **{**controller_env_kwargs(controller), "residual_law": probe},
     )
     try:
         obs, _ = env.reset(seed=ZWIDTH_SEED)

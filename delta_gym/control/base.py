@@ -9,7 +9,11 @@ A device controller has up to three parts, as on a real haptic device:
 - ``act(observation) -> action``: the residual in [-1, 1]^3 at the control rate, scaled by the env's
   residual limit. Zero for the static controllers; a trained policy for the learned ones;
 - ``residual_law``: an optional 1 kHz law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
-  for structured feed-forwards and observers; None for the others.
+  for structured feed-forwards and observers; None for the others;
+- ``env_kwargs``: optional, the other device-controller options of the env it runs in (``observer``,
+  ``contact_gate``, ``residual_limit_nm``, ``control_hz``): a trained policy's come from its metadata.
+
+``controller_env_kwargs`` is the one place that turns a controller into those env keyword arguments.
 """
 
 from __future__ import annotations
@@ -37,6 +41,32 @@ class Controller(Protocol):
         ...
 
     def reset(self) -> None: ...
+
+
+#: The env options that belong to the device controller (and so travel with a trained policy).
+CONTROLLER_ENV_KEYS = (
+    "observer",
+    "contact_gate",
+    "residual_limit_nm",
+    "control_hz",
+    "velocity_cutoff_hz",
+    "accel_cutoff_hz",
+)
+
+
+def controller_env_kwargs(controller: Controller) -> dict:
+    """The ``DeltaHapticEnv`` keyword arguments a controller runs with: its compensator, force sensor,
+    1 kHz law and its ``env_kwargs`` (``CONTROLLER_ENV_KEYS``)."""
+    extra = dict(getattr(controller, "env_kwargs", None) or {})
+    unknown = set(extra) - set(CONTROLLER_ENV_KEYS)
+    if unknown:
+        raise DeltaInputError(f"controller env_kwargs may only set {CONTROLLER_ENV_KEYS}, got {sorted(unknown)}")
+    return {
+        "compensator": controller.compensator,
+        "force_sensor": bool(getattr(controller, "force_sensor", False)),
+        "residual_law": getattr(controller, "residual_law", None),
+        **extra,
+    }
 
 
 @dataclass

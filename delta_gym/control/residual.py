@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from delta_gym.control.base import CONTROLLER_ENV_KEYS
 from delta_gym.control.policy_file import load_policy
+from delta_gym.device.dynamics_law import make_residual_law
 
 
 class ResidualPolicyController:
@@ -14,6 +16,8 @@ class ResidualPolicyController:
 
     ``obs_mean``/``obs_var`` are the observation normalisation the policy was trained with
     (VecNormalize's running statistics, clipped at +-10 as there), applied before ``predict``.
+    ``residual_law`` (a law or its name) and ``env_kwargs`` are the rest of the device controller it
+    was trained with (``control.base.CONTROLLER_ENV_KEYS``): ``load`` reads them from the metadata.
     """
 
     def __init__(
@@ -25,11 +29,14 @@ class ResidualPolicyController:
         obs_var: np.ndarray | None = None,
         clip_obs: float = 10.0,
         force_sensor: bool = False,
+        residual_law=None,
+        env_kwargs: dict | None = None,
     ) -> None:
         self.model = model
         self.compensator = compensator
         self.force_sensor = force_sensor
-        self.residual_law = None
+        self.residual_law = make_residual_law(residual_law)
+        self.env_kwargs = dict(env_kwargs or {})
         self.name = name or f"{compensator}+residual" + ("(force sensor)" if force_sensor else "")
         self.obs_mean, self.obs_var, self.clip_obs = obs_mean, obs_var, clip_obs
 
@@ -41,8 +48,12 @@ class ResidualPolicyController:
         policy = load_policy(path)
         comp = compensator or policy.compensator
         sensor = policy.force_sensor
-        name = name or f"{comp}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
-        return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, policy.clip_obs, sensor)
+        kwargs = policy.metadata.get("env_kwargs") or {}
+        law = kwargs.get("residual_law")
+        extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs}
+        base = comp + (f"+{law}" if isinstance(law, str) else "")
+        name = name or f"{base}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
+        return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, policy.clip_obs, sensor, law, extras)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
@@ -53,4 +64,5 @@ class ResidualPolicyController:
         return np.asarray(action, dtype=np.float32)
 
     def reset(self) -> None:
-        pass
+        if self.residual_law is not None:
+            self.residual_law.reset()

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from delta_gym.model.dynamics import LumpedDynamics, mass_matrix
-from delta_gym.model.kinematics import jacobian
+from delta_gym.model.kinematics import jacobian_inv_t_product_floats, make_fk_floats
 from delta_gym.model.params import DeltaParams
 from delta_gym.model.statics import GravityCompensator
 
@@ -86,52 +86,91 @@ class ForceObserver:
         self.dt_s = float(dt_s)
         self.model_every = max(1, int(model_every))
         self.gain = steady_state_gain(self.dt_s, resolution_rad, disturbance_noise, velocity_noise)
-        self.external_torque_nm = np.zeros(3)
-        self.hand_force_n = np.zeros(3)
-        self._x = np.zeros((3, 3))  # rows: angle, speed, disturbance; columns: joints
+        self._k = tuple(float(v) for v in self.gain)
+        self._fk = make_fk_floats(params)
+        self._angle = self._speed = self._dist = self._ext = self._force = _ZERO3  # per joint
         self._tick = 0
 
-    def _refresh_model(self, alpha: np.ndarray) -> None:
-        self._m = mass_matrix(alpha, self.params, self.rotor_inertia_kgm2)
-        self._m_inv = np.linalg.inv(self._m)
-        self._g = self.gravity.torque(alpha)
-        self._jt_inv = np.linalg.inv(jacobian(alpha, self.params).T)
+    def _refresh_model(self, alpha) -> None:
+        alpha = np.asarray(alpha, dtype=float)
+        m = mass_matrix(alpha, self.params, self.rotor_inertia_kgm2)
+        self._m = _rows(m)
+        self._m_inv = _rows(np.linalg.inv(m))
+        self._g = tuple(float(v) for v in self.gravity.torque(alpha))
+        ca, sa = tuple(math.cos(a) for a in alpha), tuple(math.sin(a) for a in alpha)
+        self._pose = (ca, sa, self._fk(*ca, *sa)[:3])
 
-    def reset(self, alpha: np.ndarray) -> None:
+    def reset(self, alpha) -> None:
         """At rest at the encoder angles ``alpha``, no external torque."""
-        self._x = np.zeros((3, 3))
-        self._x[0] = alpha
+        self._angle = (float(alpha[0]), float(alpha[1]), float(alpha[2]))
+        self._speed = self._dist = _ZERO3
         self._tick = 0
-        self._refresh_model(np.asarray(alpha, dtype=float))
-        self.external_torque_nm = np.zeros(3)
-        self.hand_force_n = np.zeros(3)
+        self._refresh_model(self._angle)
+        self._ext = self._force = _ZERO3
 
-    def update(self, alpha_enc: np.ndarray, applied_nm: np.ndarray) -> np.ndarray:
-        """One tick: the new encoder angles and the torque commanded over the step that just ended;
-        returns the estimated hand force on the handle (N, base frame)."""
-        x, dt = self._x, self.dt_s
-        tau = np.clip(applied_nm, -self.torque_limit_nm, self.torque_limit_nm)
+    def update(self, alpha_enc, applied_nm) -> np.ndarray:
+        """One tick: the new encoder angles and the torque commanded over the step that just ended
+        (three values each); returns the estimated hand force on the handle (N, base frame)."""
+        self.update_floats(alpha_enc, applied_nm)
+        return np.array(self._force)
+
+    def update_floats(self, alpha_enc, applied_nm) -> tuple[float, float, float]:
+        """``update`` on plain floats (the servo loop's path, the same filter)."""
+        dt, lim = self.dt_s, self.torque_limit_nm
+        k0, k1, k2 = self._k
         f = self.friction
-        speed = x[1]
-        fric = f.coulomb_nm * np.tanh(speed / f.stiction_speed_radps) + f.viscous_nms * speed
-        u = self._m_inv @ (tau - self._g - fric)
-        acc = u + x[2]
-        pred = np.stack([x[0] + x[1] * dt + 0.5 * acc * dt * dt, x[1] + acc * dt, x[2]])
-        innovation = alpha_enc - pred[0]
-        self._x = pred + self.gain[:, None] * innovation[None, :]
+        fc, vs, b = f.coulomb_nm, f.stiction_speed_radps, f.viscous_nms
+        angle, speed, dist, g = self._angle, self._speed, self._dist, self._g
+        r = [0.0, 0.0, 0.0]
+        for j in range(3):
+            tau = min(lim, max(-lim, float(applied_nm[j])))
+            r[j] = tau - g[j] - (fc * math.tanh(speed[j] / vs) + b * speed[j])
+        mi = self._m_inv
+        new_angle, new_speed, new_dist = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for j in range(3):
+            row = mi[j]
+            acc = row[0] * r[0] + row[1] * r[1] + row[2] * r[2] + dist[j]
+            p_angle = angle[j] + speed[j] * dt + 0.5 * acc * dt * dt
+            innovation = float(alpha_enc[j]) - p_angle
+            new_angle[j] = p_angle + k0 * innovation
+            new_speed[j] = speed[j] + acc * dt + k1 * innovation
+            new_dist[j] = dist[j] + k2 * innovation
+        self._angle, self._speed, self._dist = tuple(new_angle), tuple(new_speed), tuple(new_dist)
         self._tick += 1
         if self._tick % self.model_every == 0:
-            self._refresh_model(self._x[0])
-        self.external_torque_nm = self._m @ self._x[2]
-        self.hand_force_n = self._jt_inv @ self.external_torque_nm
-        return self.hand_force_n
+            self._refresh_model(self._angle)
+        self._ext = _matvec(self._m, self._dist)
+        ca, sa, xyz = self._pose
+        self._force = jacobian_inv_t_product_floats(ca, sa, xyz, self._ext, self.params)
+        return self._force
+
+    @property
+    def external_torque_nm(self) -> np.ndarray:
+        """The estimated external joint torque M a_d (N m)."""
+        return np.array(self._ext)
+
+    @property
+    def hand_force_n(self) -> np.ndarray:
+        """The estimated force of the hand on the handle (N, base frame)."""
+        return np.array(self._force)
 
     @property
     def speed_radps(self) -> np.ndarray:
         """The filter's joint speed estimate (rad/s)."""
-        return self._x[1]
+        return np.array(self._speed)
 
     @staticmethod
     def bandwidth_hz(gain: np.ndarray, dt_s: float) -> float:
         """Rough bandwidth of the disturbance estimate: the cube root of the gain's last entry."""
         return float((gain[2] / dt_s**2) ** (1 / 3) / (2 * math.pi))
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+def _rows(m: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(float(v) for v in row) for row in m)
+
+
+def _matvec(m, v) -> tuple[float, float, float]:
+    return tuple(row[0] * v[0] + row[1] * v[1] + row[2] * v[2] for row in m)

@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from delta_gym.device.gate import ContactGate
 from delta_gym.device.observer import ForceObserver
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError, check_number
@@ -39,7 +40,11 @@ ACCEL_CUTOFF_HZ = 20.0
 
 
 class ForceField(Protocol):
-    """A virtual world as the servo loop sees it: F_des (N) at an estimated handle state."""
+    """A virtual world as the servo loop sees it: F_des (N) at an estimated handle state.
+
+    Optional, on plain floats (used when present): ``force_floats(x, y, z, vx, vy, vz)`` (F_des as
+    three floats) and ``clearance_floats(x, y, z)`` (distance to the nearest surface, m; for the
+    contact gate, which otherwise takes a rendered force as contact and anything else as far)."""
 
     def force(self, position_m: np.ndarray, velocity_mps: np.ndarray) -> np.ndarray: ...
 
@@ -55,7 +60,9 @@ class ServoState:
     angles), ``handle_vel_mps`` (its velocity estimate); ``f_des_n`` (the force the virtual world
     renders on the operator's hand); ``compensator_torque_nm``; ``residual_torque_nm`` (the held
     control-rate residual); ``law_torque_nm`` (the 1 kHz residual law's share); ``command_torque_nm``
-    (what the next tick sends to the drive)."""
+    (what the next tick sends to the drive); ``hand_force_est_n`` (the virtual force sensor's).
+    Floats: ``clearance_m`` (to the nearest virtual surface, inf in free space) and
+    ``contact_gate_weight`` (the residual's share, 1 without a gate)."""
 
     __slots__ = ("_loop",)
 
@@ -96,6 +103,8 @@ class ServoState:
     law_torque_nm = property(lambda self: np.array(self._loop._law))
     command_torque_nm = property(lambda self: np.array(self._loop._cmd))
     hand_force_est_n = property(lambda self: np.array(self._loop._fhat))  # the observer's, zero without one
+    clearance_m = property(lambda self: self._loop._clear)
+    contact_gate_weight = property(lambda self: self._loop._gate_w)
 
 
 class ResidualLaw(Protocol):
@@ -158,6 +167,8 @@ class ServoLoop:
         residual_law: an optional 1 kHz residual law (see ``ResidualLaw``).
         observer: an optional virtual force sensor (``device.observer.ForceObserver``) updated every
             tick before the reading, its estimate in ``ServoState.hand_force_est_n``.
+        contact_gate: an optional ``device.gate.ContactGate`` scaling the residual (held action and
+            law together) down near the virtual world's surfaces and to zero in contact.
     """
 
     def __init__(
@@ -168,6 +179,7 @@ class ServoLoop:
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
         residual_law: ResidualLaw | None = None,
         observer: ForceObserver | None = None,
+        contact_gate: ContactGate | None = None,
     ) -> None:
         if not isinstance(sim, DeltaSim):
             raise DeltaInputError(f"sim must be a DeltaSim, got {type(sim).__name__}")
@@ -184,6 +196,11 @@ class ServoLoop:
         self.compensator = compensator
         self.residual_law = residual_law
         self.observer = observer
+        if contact_gate is not None and not isinstance(contact_gate, ContactGate):
+            raise DeltaInputError(f"contact_gate must be a ContactGate or None, got {type(contact_gate).__name__}")
+        self.contact_gate = contact_gate
+        self._clear = math.inf
+        self._gate_w = 1.0
         self._fhat = _ZERO3
         dt = sim.dt_s
         self._dt = dt
@@ -219,7 +236,7 @@ class ServoLoop:
         self._enc_prev = a
         self._fhat = _ZERO3
         if self.observer is not None:
-            self.observer.reset(np.array(a))
+            self.observer.reset(a)
         self._pos = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
         self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
@@ -239,17 +256,18 @@ class ServoLoop:
         cmd = self._cmd
         self.sim.step_fast(cmd)
         if self.observer is not None:
-            f = self.observer.update(np.array(self.sim.encoder_floats()), np.array(cmd))
-            self._fhat = (float(f[0]), float(f[1]), float(f[2]))
+            self._fhat = self.observer.update_floats(self.sim.encoder_floats(), cmd)
         self._sense()
 
     def _command(self) -> None:
         c, r = self._comp, self._res
-        if self.residual_law is None:
-            self._cmd = (c[0] + r[0], c[1] + r[1], c[2] + r[2])
-        else:
+        if self.residual_law is not None:
             w = self._law
-            self._cmd = (c[0] + r[0] + w[0], c[1] + r[1] + w[1], c[2] + r[2] + w[2])
+            r = (r[0] + w[0], r[1] + w[1], r[2] + w[2])
+        g = self._gate_w
+        if g != 1.0:
+            r = (g * r[0], g * r[1], g * r[2])
+        self._cmd = (c[0] + r[0], c[1] + r[1], c[2] + r[2])
 
     def _sense(self) -> None:
         sim = self.sim
@@ -285,12 +303,25 @@ class ServoLoop:
         field = self.force_field
         if field is None:
             f = _ZERO3
+            self._clear = math.inf
         else:
-            fa = field.force(np.array(pos), np.array(pv))
-            f = (float(fa[0]), float(fa[1]), float(fa[2]))
+            force_floats = getattr(field, "force_floats", None)
+            if force_floats is not None:
+                f = force_floats(x, y, z, pv[0], pv[1], pv[2])
+            else:
+                fa = field.force(np.array(pos), np.array(pv))
+                f = (float(fa[0]), float(fa[1]), float(fa[2]))
+            clearance = getattr(field, "clearance_floats", None)
+            if clearance is not None:
+                self._clear = clearance(x, y, z)
+            else:
+                self._clear = 0.0 if f != _ZERO3 else math.inf
         self._fdes = f
+        gate = self.contact_gate
+        if gate is not None:
+            self._gate_w = gate.weight(self._clear, f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0)
         self._comp = self.compensator.torque_floats(ca, sa, pos, disc, det2, f)
         if self.residual_law is not None:
-            law = np.asarray(self.residual_law.torque(self.state), dtype=float)
+            law = self.residual_law.torque(self.state)  # an array or three floats
             self._law = (float(law[0]), float(law[1]), float(law[2]))
         self._command()

@@ -29,6 +29,8 @@ from gymnasium import spaces
 
 from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
+from delta_gym.device.dynamics_law import make_residual_law
+from delta_gym.device.gate import ContactGate, as_gate
 from delta_gym.device.observer import ForceObserver
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
@@ -93,7 +95,11 @@ class DeltaHapticEnv(gym.Env):
         mechanism: the device's spanning tree, "reduced" (default) or "full" (``DeltaSim``).
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
         task_kwargs: keyword arguments of the named task (a dict or a JSON/YAML file path).
-        residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``).
+        residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
+            or its name (``device.dynamics_law.RESIDUAL_LAWS``: "identified").
+        contact_gate: scale the residual (action and law) down near virtual surfaces and to zero in
+            contact (``device.gate.ContactGate``: True for its defaults, or a dict of its fields); the
+            gate's weight and the clearance join the observation.
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).
     """
@@ -125,7 +131,8 @@ class DeltaHapticEnv(gym.Env):
         mechanism: str = DEFAULT_MECHANISM,
         calibration: str | None = None,
         task_kwargs: dict | str | None = None,
-        residual_law: ResidualLaw | None = None,
+        residual_law: ResidualLaw | str | None = None,
+        contact_gate: bool | dict | ContactGate = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
     ) -> None:
@@ -165,6 +172,7 @@ class DeltaHapticEnv(gym.Env):
         self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost)
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
+        gate = as_gate(contact_gate)
         self.render_mode = render_mode
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
@@ -186,14 +194,22 @@ class DeltaHapticEnv(gym.Env):
         try:
             observer_obj = _force_observer(self.sim, compensator_obj) if self.observer else None
             self.servo = ServoLoop(
-                self.sim, compensator_obj, velocity_cutoff_hz, accel_cutoff_hz, residual_law, observer_obj
+                self.sim,
+                compensator_obj,
+                velocity_cutoff_hz,
+                accel_cutoff_hz,
+                make_residual_law(residual_law, params),
+                observer_obj,
+                gate,
             )
         except BaseException:
             self.sim.close()
             raise
         self.arm = arm
         self.hand = OperatorHand(arm)
-        self.layout = ObservationLayout(self.nominal_drive.joint_torque_limit_nm, self.force_sensor, self.observer)
+        self.layout = ObservationLayout(
+            self.nominal_drive.joint_torque_limit_nm, self.force_sensor, self.observer, gate is not None
+        )
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.renderer = EpisodeRenderer(self.sim, render_size)

@@ -29,7 +29,13 @@ class ObsField:
     scale: float = 1.0
 
 
-def _fields(torque_bound_nm: float, force_sensor: bool, observer: bool = False) -> tuple[ObsField, ...]:
+#: Clearance at which the gate field's second entry saturates (m).
+CLEARANCE_OBS_M = 0.05
+
+
+def _fields(
+    torque_bound_nm: float, force_sensor: bool, observer: bool = False, contact_gate: bool = False
+) -> tuple[ObsField, ...]:
     fields = (
         ObsField("alpha_rad", np.pi, "rad", "encoder angles"),
         ObsField("alpha_dot_radps", 50.0, "rad/s", "joint speed estimate (50 Hz low-pass)"),
@@ -46,24 +52,37 @@ def _fields(torque_bound_nm: float, force_sensor: bool, observer: bool = False) 
         fields += (ObsField("hand_force_n", 100.0, "N", "measured force of the hand on the handle"),)
     if observer:
         fields += (ObsField("hand_force_est_n", 100.0, "N", "the virtual force sensor's estimate of that force"),)
+    if contact_gate:
+        fields += (
+            ObsField(
+                "contact_gate",
+                1.0,
+                "",
+                "the contact gate's weight, the clearance to the nearest virtual surface over 5 cm (at most 1), 0",
+            ),
+        )
     return fields
 
 
 class ObservationLayout:
     """The named layout of a ``DeltaHapticEnv`` observation (24 values; 3 more with a force sensor,
-    3 more with the virtual force sensor).
+    3 more with the virtual force sensor, 3 more with the contact gate).
 
     Args:
         torque_limit_nm: the drive's torque limit at the disks; the compensator entry is bounded at
             twice that.
         force_sensor: add the measured hand force.
         observer: add the virtual force sensor's estimate (``device.observer``).
+        contact_gate: add the contact gate's weight and the clearance (``device.gate``).
     """
 
-    def __init__(self, torque_limit_nm: float, force_sensor: bool = False, observer: bool = False) -> None:
+    def __init__(
+        self, torque_limit_nm: float, force_sensor: bool = False, observer: bool = False, contact_gate: bool = False
+    ) -> None:
         self.force_sensor = bool(force_sensor)
         self.observer = bool(observer)
-        self.fields = _fields(2.0 * float(torque_limit_nm), self.force_sensor, self.observer)
+        self.contact_gate = bool(contact_gate)
+        self.fields = _fields(2.0 * float(torque_limit_nm), self.force_sensor, self.observer, self.contact_gate)
         self.slices = {f.name: slice(3 * k, 3 * k + 3) for k, f in enumerate(self.fields)}
         self.size = 3 * len(self.fields)
         self.bound = np.asarray([f.bound for f in self.fields for _ in range(3)], dtype=np.float32)
@@ -81,6 +100,8 @@ class ObservationLayout:
             "last_action": np.asarray(last_action, dtype=float).tolist(),
             "hand_force_n": [0.0, 0.0, 0.0] if hand_force_n is None else np.asarray(hand_force_n, dtype=float).tolist(),
         }
+        if self.contact_gate:
+            extra["contact_gate"] = [servo.contact_gate_weight, min(1.0, servo.clearance_m / CLEARANCE_OBS_M), 0.0]
         values: list[float] = []
         for name, scale in self._plan:
             value = extra[name] if name in extra else servo.floats(name)

@@ -117,6 +117,45 @@ def limb_cross_floats(c0, c1, c2, s0, s1, s2, x, y, z, R: float, ab: float) -> t
     )  # fmt: skip
 
 
+def jacobian_t_product_floats(ca, sa, xyz, f, params: DeltaParams) -> tuple[float, float, float]:
+    """J^T f (N m for a force f in N) at one pose on floats: cos and sin of the three disk angles, the
+    FK ``xyz`` of the pose and f, each three floats. The arithmetic of the compensator's J^T F term;
+    (0, 0, 0) where V is singular (the caller's checks report those poses)."""
+    a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z, det, vw0, vw1, vw2 = limb_cross_floats(
+        ca[0], ca[1], ca[2], sa[0], sa[1], sa[2], xyz[0], xyz[1], xyz[2],
+        params.disk_radius_m, params.base_radius_m - params.platform_radius_m,
+    )  # fmt: skip
+    if det == 0:
+        return (0.0, 0.0, 0.0)
+    f0, f1, f2 = f
+    return (
+        vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / det,
+        vw1 * (a1x * f0 + a1y * f1 + a1z * f2) / det,
+        vw2 * (a2x * f0 + a2y * f1 + a2z * f2) / det,
+    )
+
+
+def jacobian_inv_t_product_floats(ca, sa, xyz, tau, params: DeltaParams) -> tuple[float, float, float]:
+    """J^-T tau (N for joint torques tau in N m) at one pose on floats: with J = V^-1 diag(v_i . w_i),
+    J^-T = V^T diag(1 / v_i . w_i), i.e. sum_i v_i tau_i / (v_i . w_i). Arguments as in
+    ``jacobian_t_product_floats``; (0, 0, 0) at an inverse singularity (some v_i . w_i = 0)."""
+    R, ab = params.disk_radius_m, params.base_radius_m - params.platform_radius_m
+    x, y, z = xyz
+    out = [0.0, 0.0, 0.0]
+    for i in range(3):
+        S, C, c, s = _SIN_PHI_F[i], _COS_PHI_F[i], ca[i], sa[i]
+        r = ab + R * c
+        vx, vy, vz = x - R * s, y + S * r, z - C * r
+        vw = vx * (R * c) + vy * (S * R * s) + vz * (-C * R * s)
+        if vw == 0:
+            return (0.0, 0.0, 0.0)
+        k = tau[i] / vw
+        out[0] += vx * k
+        out[1] += vy * k
+        out[2] += vz * k
+    return (out[0], out[1], out[2])
+
+
 def fk_components(ca, sa, params: DeltaParams, xp=np):
     """FK on per-limb cos/sin of alpha given as three separate values (arrays or floats).
 

@@ -6,6 +6,7 @@ forces of shape (..., 3) (N), so one call can evaluate a whole trajectory or a w
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -53,6 +54,14 @@ class FreeSpace(VirtualEnvironment):
         pos = as_vec3(position_m, "position_m")
         return _contact_result(np.zeros(pos.shape[:-1], dtype=bool))
 
+    def force_floats(self, x: float, y: float, z: float, vx: float, vy: float, vz: float) -> tuple[float, float, float]:
+        """``force`` of one handle state on plain floats (the servo loop's path)."""
+        return (0.0, 0.0, 0.0)
+
+    def clearance_floats(self, x: float, y: float, z: float) -> float:
+        """Distance to the nearest virtual surface (m): none here."""
+        return math.inf
+
     def __repr__(self) -> str:
         return "FreeSpace()"
 
@@ -97,6 +106,8 @@ class VirtualWall(VirtualEnvironment):
         self._normal.setflags(write=False)
         self._k = k
         self._b = b
+        self._pf = tuple(float(v) for v in self._point)
+        self._nf = tuple(float(v) for v in self._normal)
 
     @property
     def point_m(self) -> np.ndarray:
@@ -130,6 +141,22 @@ class VirtualWall(VirtualEnvironment):
         depth = self.penetration_m(position_m)
         f_n = np.where(depth > 0.0, np.maximum(0.0, self._k * depth - self._b * (vel @ self._normal)), 0.0)
         return f_n[..., None] * self._normal
+
+    def force_floats(self, x: float, y: float, z: float, vx: float, vy: float, vz: float) -> tuple[float, float, float]:
+        """``force`` of one handle state on plain floats (the servo loop's path, the same arithmetic)."""
+        p, n = self._pf, self._nf
+        d = -((x - p[0]) * n[0] + (y - p[1]) * n[1] + (z - p[2]) * n[2])
+        if not d > 0.0:
+            return (0.0, 0.0, 0.0)
+        f = self._k * d - self._b * (vx * n[0] + vy * n[1] + vz * n[2])
+        if not f > 0.0:
+            return (0.0, 0.0, 0.0)
+        return (f * n[0], f * n[1], f * n[2])
+
+    def clearance_floats(self, x: float, y: float, z: float) -> float:
+        """Distance from the handle to the wall's surface on the free side (m), 0 inside."""
+        p, n = self._pf, self._nf
+        return max(0.0, (x - p[0]) * n[0] + (y - p[1]) * n[1] + (z - p[2]) * n[2])
 
     def in_contact(self, position_m: ArrayLike) -> bool | np.ndarray:
         return _contact_result(np.asarray(self.signed_distance_m(position_m) < 0.0))

@@ -1,0 +1,116 @@
+"""The identified-dynamics law: the best a practitioner's servo loop does without learning.
+
+``IdentifiedDynamicsLaw`` feeds the identified lumped inertia and friction (``model.dynamics``,
+identified by ``delta-gym identify``) forward at 1 kHz, as a residual law in the servo loop, on the
+servo's own estimates: joint speed and acceleration, and the handle's acceleration (the derivative
+of its velocity estimate through a low-pass). It switches off in contact, where the rendered force
+is the wall's business and a feed-forward along the motion would fight it. Only part of the inertia
+can be cancelled from estimated accelerations before the coupled loop rings (the estimate lags), and
+the Coulomb term stays below the identified value so that a released handle is still braked by
+what friction is left; both gains were chosen on training seeds (see ``FEEDFORWARD_GAINS``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from delta_gym.device.servo import ServoState
+from delta_gym.errors import DeltaInputError
+from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
+from delta_gym.model.kinematics import jacobian_t_product_floats
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+
+#: Inertia and friction fractions fed forward, chosen by a sweep on training seeds (free-space episodes
+#: 0-2, walls 500-501; see the README), never on the benchmark's.
+FEEDFORWARD_GAINS = {"inertia_gain": 0.7, "friction_gain": 0.6}
+#: |F_des| above which the law is off (N): the handle is in contact with a virtual object.
+CONTACT_FORCE_N = 1e-6
+#: After the last contact the law fades back in linearly over this time (s): an impact's bounces
+#: make and break contact within tens of milliseconds, and a feed-forward switched on between them
+#: on the impact's acceleration estimate kicks the handle.
+CONTACT_FADE_S = 0.15
+#: Cutoff of the handle-acceleration estimate (Hz), that of the servo's joint acceleration.
+HANDLE_ACCEL_CUTOFF_HZ = 20.0
+
+
+class IdentifiedDynamicsLaw:
+    """A 1 kHz residual law: ``inertia_gain`` (m_P J^T a_P + I_d alpha_ddot) + ``friction_gain``
+    (F_c tanh(alpha_dot / v_s) + b alpha_dot), zero while the world renders a force and faded back in
+    over ``CONTACT_FADE_S`` after the last contact."""
+
+    def __init__(
+        self,
+        dynamics: LumpedDynamics,
+        params: DeltaParams = DEFAULT_PARAMS,
+        inertia_gain: float = FEEDFORWARD_GAINS["inertia_gain"],
+        friction_gain: float = FEEDFORWARD_GAINS["friction_gain"],
+    ) -> None:
+        self.dynamics = dynamics
+        self.params = params
+        self.inertia_gain = float(inertia_gain)
+        self.friction_gain = float(friction_gain)
+        self.reset()
+
+    def reset(self) -> None:
+        self._prev_time_s: float | None = None
+        self._prev_vel = (0.0, 0.0, 0.0)
+        self._acc = (0.0, 0.0, 0.0)
+        self._last_contact_s = -math.inf
+        self._gain_dt = (math.nan, 0.0)  # (dt, low-pass gain at dt), cached
+
+    def torque(self, state: ServoState) -> tuple[float, float, float]:
+        """The law's torque (N m, three floats) for the servo's latest reading."""
+        vel = _floats(state, "handle_vel_mps")
+        t = state.time_s
+        if self._prev_time_s is not None and t > self._prev_time_s:
+            dt = t - self._prev_time_s
+            if dt != self._gain_dt[0]:
+                self._gain_dt = (dt, 1.0 - math.exp(-2 * math.pi * HANDLE_ACCEL_CUTOFF_HZ * dt))
+            g = self._gain_dt[1]
+            a, p = self._acc, self._prev_vel
+            self._acc = tuple(a[k] + g * ((vel[k] - p[k]) / dt - a[k]) for k in range(3))
+        self._prev_time_s, self._prev_vel = t, vel
+        f = _floats(state, "f_des_n")
+        if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] > CONTACT_FORCE_N**2:
+            self._last_contact_s = t
+            return (0.0, 0.0, 0.0)
+        fade = min(1.0, (t - self._last_contact_s) / CONTACT_FADE_S)
+        if fade <= 0.0:
+            return (0.0, 0.0, 0.0)
+        d = self.dynamics
+        alpha = _floats(state, "alpha_rad")
+        qd = _floats(state, "alpha_dot_radps")
+        qdd = _floats(state, "alpha_ddot_radps2")
+        cos, sin = math.cos, math.sin
+        ca = (cos(alpha[0]), cos(alpha[1]), cos(alpha[2]))
+        sa = (sin(alpha[0]), sin(alpha[1]), sin(alpha[2]))
+        jta = jacobian_t_product_floats(ca, sa, _floats(state, "handle_pos_m"), self._acc, self.params)
+        mp, idisk, gi = d.platform_mass_kg, d.disk_inertia_kgm2, self.inertia_gain
+        fc, vs, b, gf = d.coulomb_nm, d.stiction_speed_radps, d.viscous_nms, self.friction_gain
+        return tuple(
+            fade * (gi * (mp * jta[k] + idisk * qdd[k]) + gf * (fc * math.tanh(qd[k] / vs) + b * qd[k]))
+            for k in range(3)
+        )
+
+
+def _floats(state, name: str) -> tuple[float, float, float]:
+    """A 3-vector of the servo state as floats (``ServoState.floats``, or any object's attribute)."""
+    get = getattr(state, "floats", None)
+    if get is not None:
+        return get(name)
+    v = getattr(state, name)
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+#: Names of the residual laws ``make_residual_law`` builds (what an env's ``residual_law`` takes as a string).
+RESIDUAL_LAWS = ("identified",)
+
+
+def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):
+    """A residual law from its name (``RESIDUAL_LAWS``: "identified" is ``IdentifiedDynamicsLaw`` on the
+    shipped identified dynamics), or ``spec`` itself when it is already a law or None."""
+    if spec is None or not isinstance(spec, str):
+        return spec
+    if spec == "identified":
+        return IdentifiedDynamicsLaw(load_dynamics(), params)
+    raise DeltaInputError(f"unknown residual law {spec!r}; choose one of {RESIDUAL_LAWS} or pass a ResidualLaw")

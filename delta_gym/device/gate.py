@@ -1,0 +1,57 @@
+"""The contact gate: near a virtual object the residual hands its authority over to the rendering.
+
+A feed-forward along the motion (a learned residual or the identified dynamics) makes free space
+lighter, but at a wall it fights the rendered force: it brings the handle in faster, so the impact is
+harder, and on a stiff wall its estimates of the bounce feed energy back in (the Z-width falls). A
+real haptic renderer knows where its virtual objects are, so the servo loop scales the residual
+(the control-rate action and the 1 kHz law together) by a weight that is 1 far from every surface,
+falls linearly to 0 from ``on_m`` to ``off_m`` of clearance, and is 0 in contact. Free space is
+untouched (infinite clearance); what the wall renders is the static compensator's alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from delta_gym.errors import DeltaInputError, check_nonnegative
+
+
+@dataclass(frozen=True)
+class ContactGate:
+    """Weight of the residual against the handle's clearance to the nearest virtual surface (m)."""
+
+    #: Chosen on training seeds (walls 50,500-50,801; README, "The contact gate"): 10 / 40 mm kept
+    #: every wall at or below the ungated static compensator's error but the tilted one (+0.6 %).
+    off_m: float = 0.01
+    on_m: float = 0.04
+
+    def __post_init__(self) -> None:
+        check_nonnegative(self.off_m, "ContactGate.off_m")
+        check_nonnegative(self.on_m, "ContactGate.on_m")
+        if not self.on_m > self.off_m:
+            raise DeltaInputError(f"ContactGate.on_m ({self.on_m}) must exceed off_m ({self.off_m})")
+
+    def weight(self, clearance_m: float, in_contact: bool) -> float:
+        """1 beyond ``on_m``, 0 within ``off_m`` or in contact, linear between."""
+        if in_contact or clearance_m <= self.off_m:
+            return 0.0
+        if clearance_m >= self.on_m or math.isinf(clearance_m):
+            return 1.0
+        return (clearance_m - self.off_m) / (self.on_m - self.off_m)
+
+
+def as_gate(spec) -> ContactGate | None:
+    """A ``ContactGate`` from True (the defaults), False/None (no gate), a dict of fields or a gate."""
+    if spec is None or spec is False:
+        return None
+    if spec is True:
+        return ContactGate()
+    if isinstance(spec, ContactGate):
+        return spec
+    if isinstance(spec, dict):
+        unknown = set(spec) - {"off_m", "on_m"}
+        if unknown:
+            raise DeltaInputError(f"contact_gate takes off_m and on_m, got {sorted(unknown)}")
+        return ContactGate(**spec)
+    raise DeltaInputError(f"contact_gate must be True, False, a dict or a ContactGate, got {spec!r}")
