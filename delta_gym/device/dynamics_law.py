@@ -20,9 +20,13 @@ from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
 from delta_gym.model.kinematics import jacobian_t_product_floats
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
-#: Inertia and friction fractions fed forward, chosen by a sweep on training seeds (free-space episodes
-#: 0-2, walls 500-501; see the README), never on the benchmark's.
-FEEDFORWARD_GAINS = {"inertia_gain": 0.7, "friction_gain": 0.6}
+#: Inertia and friction fractions fed forward, chosen on training seeds, never on the benchmark's: 40
+#: episodes of DeltaHapticMix-v0 (seeds 20,000-20,039: drawn operators, randomised devices, let-go),
+#: mean return over a grid of gains (README, "The identified-dynamics law"). An inertia gain of 0.7,
+#: the best for the nominal operator, rings with some drawn operators (returns 4-6x worse on 5 of
+#: the 40 episodes) and 0.6 starts to; 0.5 is the largest without. A friction gain of 0.3 leaves a
+#: released handle braked (at 0.6 a let-go episode ran away) and holds quieter.
+FEEDFORWARD_GAINS = {"inertia_gain": 0.5, "friction_gain": 0.3}
 #: |F_des| above which the law is off (N): the handle is in contact with a virtual object.
 CONTACT_FORCE_N = 1e-6
 #: After the last contact the law fades back in linearly over this time (s): an impact's bounces
