@@ -1,6 +1,7 @@
 """Static compensators and the static controller."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from delta_gym.device.sim import DeltaSim
 from delta_gym.envs.observation import ObservationLayout
 from delta_gym.errors import DeltaInputError
 from delta_gym.model.kinematics import inverse_kinematics, jacobian
+from delta_gym.model.params import DEFAULT_PARAMS
 from delta_gym.model.statics import COMPENSATORS, GravityCompensator, LumpedMasses, load_calibration, make_compensator
 
 # Three poses around the workspace centre, off the symmetric ones: three different joint loads.
@@ -116,3 +118,55 @@ def test_feedforward_controller_friction_and_inertia():
     accel[layout.slices["alpha_ddot_radps2"]] = [0.5, 0.0, 0.0]  # 0.01 x 50 rad/s^2
     b = ctrl.act(accel)
     assert b[0] > 0 and np.all(np.abs(b) <= 1.0)
+
+
+def test_a_policy_carries_its_device_controller_into_the_benchmark(tmp_path):
+    """A policy trained with the observer, the contact gate and the identified law is scored in envs
+    built with them: its observation has the trained size and the law runs in the servo loop."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import SAC
+
+    from delta_gym.bench.compensation import BenchConfig, evaluate_controller
+    from delta_gym.control.base import controller_env_kwargs
+    from delta_gym.control.policy_file import save_policy
+    from delta_gym.control.residual import ResidualPolicyController
+    from delta_gym.device.dynamics_law import IdentifiedDynamicsLaw
+    from delta_gym.envs.haptic_env import DeltaHapticEnv
+
+    kwargs = {"observer": True, "contact_gate": True, "residual_law": "identified", "soft_boundary": True}
+    env = DeltaHapticEnv(**kwargs)
+    model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, seed=0)
+    env.close()
+    path = save_policy(model, tmp_path / "p.zip", {"algo": "sac", "env_kwargs": {**kwargs, "task": "mix"}})
+    ctrl = ResidualPolicyController.load(path)
+    assert isinstance(ctrl.residual_law, IdentifiedDynamicsLaw)
+    assert ctrl.env_kwargs == {"observer": True, "contact_gate": True, "soft_boundary": True}
+    assert "identified" in ctrl.name
+    env_kwargs = controller_env_kwargs(ctrl)
+    assert env_kwargs["residual_law"] is ctrl.residual_law and "task" not in env_kwargs
+    cfg = BenchConfig(episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=1, episode_s=0.3, zwidth=None)
+    out = evaluate_controller(ctrl, cfg)  # would fail on a 24-value observation
+    assert math.isfinite(out["free_fast_rms_n"])
+    with pytest.raises(DeltaInputError, match="env_kwargs"):
+        ctrl.env_kwargs = {"task": "wall"}
+        controller_env_kwargs(ctrl)
+
+
+def test_float_jacobian_products_match_the_matrix():
+    from delta_gym.model.kinematics import (
+        forward_kinematics,
+        jacobian,
+        jacobian_inv_t_product_floats,
+        jacobian_t_product_floats,
+    )
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        alpha = rng.uniform(-0.3, 0.9, 3)
+        f = rng.normal(size=3)
+        ca, sa, xyz = np.cos(alpha), np.sin(alpha), forward_kinematics(alpha)
+        j = jacobian(alpha)
+        assert np.allclose(jacobian_t_product_floats(ca, sa, xyz, f, DEFAULT_PARAMS), j.T @ f, rtol=1e-10, atol=1e-14)
+        assert np.allclose(
+            jacobian_inv_t_product_floats(ca, sa, xyz, f, DEFAULT_PARAMS), np.linalg.solve(j.T, f), rtol=1e-9
+        )

@@ -11,7 +11,7 @@ A device controller has up to three parts, as on a real haptic device:
 - ``residual_law``: an optional 1 kHz law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
   for structured feed-forwards and observers; None for the others;
 - ``env_kwargs``: optional, the other device-controller options of the env it runs in (``observer``,
-  ``contact_gate``, ``residual_limit_nm``, ``control_hz``): a trained policy's come from its metadata.
+  ``contact_gate``, ``soft_boundary``, ``residual_limit_nm``, ``control_hz``): a trained policy's come from its metadata.
 
 ``controller_env_kwargs`` is the one place that turns a controller into those env keyword arguments.
 """
@@ -47,6 +47,7 @@ class Controller(Protocol):
 CONTROLLER_ENV_KEYS = (
     "observer",
     "contact_gate",
+    "soft_boundary",
     "residual_limit_nm",
     "control_hz",
     "velocity_cutoff_hz",

@@ -27,6 +27,7 @@ import numpy as np
 
 from delta_gym.device.gate import ContactGate
 from delta_gym.device.observer import ForceObserver
+from delta_gym.device.safety import SoftBoundary
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError, check_number
 from delta_gym.model.kinematics import fk_components, make_fk_floats
@@ -169,6 +170,8 @@ class ServoLoop:
             tick before the reading, its estimate in ``ServoState.hand_force_est_n``.
         contact_gate: an optional ``device.gate.ContactGate`` scaling the residual (held action and
             law together) down near the virtual world's surfaces and to zero in contact.
+        soft_boundary: an optional ``device.safety.SoftBoundary``: a joint past its (moving) edge
+            gets the boundary's torque instead of the residual.
     """
 
     def __init__(
@@ -180,6 +183,7 @@ class ServoLoop:
         residual_law: ResidualLaw | None = None,
         observer: ForceObserver | None = None,
         contact_gate: ContactGate | None = None,
+        soft_boundary: SoftBoundary | None = None,
     ) -> None:
         if not isinstance(sim, DeltaSim):
             raise DeltaInputError(f"sim must be a DeltaSim, got {type(sim).__name__}")
@@ -199,6 +203,12 @@ class ServoLoop:
         if contact_gate is not None and not isinstance(contact_gate, ContactGate):
             raise DeltaInputError(f"contact_gate must be a ContactGate or None, got {type(contact_gate).__name__}")
         self.contact_gate = contact_gate
+        if soft_boundary is not None and not isinstance(soft_boundary, SoftBoundary):
+            raise DeltaInputError(f"soft_boundary must be a SoftBoundary or None, got {type(soft_boundary).__name__}")
+        self.soft_boundary = soft_boundary
+        self._bound = (None, None, None)
+        #: Servo ticks on which the soft boundary held at least one joint (since construction).
+        self.boundary_ticks = 0
         self._clear = math.inf
         self._gate_w = 1.0
         self._fhat = _ZERO3
@@ -267,6 +277,10 @@ class ServoLoop:
         g = self._gate_w
         if g != 1.0:
             r = (g * r[0], g * r[1], g * r[2])
+        b = self._bound
+        if b[0] is not None or b[1] is not None or b[2] is not None:
+            # The closed chain couples the joints: a residual left on the others drives the held one on.
+            r = tuple(0.0 if b[k] is None else b[k] for k in range(3))
         self._cmd = (c[0] + r[0], c[1] + r[1], c[2] + r[2])
 
     def _sense(self) -> None:
@@ -317,6 +331,10 @@ class ServoLoop:
             else:
                 self._clear = 0.0 if f != _ZERO3 else math.inf
         self._fdes = f
+        if self.soft_boundary is not None:
+            self._bound = self.soft_boundary.torque_floats(a, self._ad, sim.params)
+            if self._bound != (None, None, None):
+                self.boundary_ticks += 1
         gate = self.contact_gate
         if gate is not None:
             self._gate_w = gate.weight(self._clear, f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0)

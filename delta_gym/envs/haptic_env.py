@@ -31,6 +31,7 @@ from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.dynamics_law import make_residual_law
 from delta_gym.device.gate import ContactGate, as_gate
+from delta_gym.device.safety import SoftBoundary, as_boundary
 from delta_gym.device.observer import ForceObserver
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
@@ -100,6 +101,10 @@ class DeltaHapticEnv(gym.Env):
         contact_gate: scale the residual (action and law) down near virtual surfaces and to zero in
             contact (``device.gate.ContactGate``: True for its defaults, or a dict of its fields); the
             gate's weight and the clearance join the observation.
+        soft_boundary: keep the joints off their limits (``device.safety.SoftBoundary``: True for its
+            defaults, or a dict of its fields): a joint past the boundary's moving edge gets its
+            spring-damper instead of the residual. ``info["boundary_ticks"]`` counts the servo ticks
+            of the episode on which it held a joint.
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).
     """
@@ -133,6 +138,7 @@ class DeltaHapticEnv(gym.Env):
         task_kwargs: dict | str | None = None,
         residual_law: ResidualLaw | str | None = None,
         contact_gate: bool | dict | ContactGate = False,
+        soft_boundary: bool | dict | SoftBoundary = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
     ) -> None:
@@ -201,6 +207,7 @@ class DeltaHapticEnv(gym.Env):
                 make_residual_law(residual_law, params),
                 observer_obj,
                 gate,
+                as_boundary(soft_boundary),
             )
         except BaseException:
             self.sim.close()
@@ -218,6 +225,7 @@ class DeltaHapticEnv(gym.Env):
         self._last_action = np.zeros(3)
         self._hand_force = np.zeros(3)
         self._release_s = math.inf
+        self._boundary_ticks0 = 0
         self._dynamics: dict[str, float] = {}
 
     @property
@@ -262,6 +270,7 @@ class DeltaHapticEnv(gym.Env):
         self._last_action = np.zeros(3)
         self._hand_force = np.zeros(3)
         self.servo.reset(episode.world if self._world_active else None)
+        self._boundary_ticks0 = self.servo.boundary_ticks
         info = {"start_m": episode.start_m.copy(), "task": self.task.name, "compensator": self.compensator_name}
         if self.randomize:
             info["dynamics"] = dict(self._dynamics)
@@ -350,6 +359,8 @@ class DeltaHapticEnv(gym.Env):
         }
         # Torques and F_des in info are the controller's current command (from the encoder reading
         # after this step), as in the observation; the felt force is the last physics step's.
+        if servo.soft_boundary is not None:
+            info["boundary_ticks"] = servo.boundary_ticks - self._boundary_ticks0
         if failure is not None:
             info["failure"] = failure
         if self.render_mode == "human":
