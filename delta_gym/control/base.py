@@ -10,8 +10,9 @@ A device controller has up to three parts, as on a real haptic device:
   residual limit. Zero for the static controllers; a trained policy for the learned ones;
 - ``residual_law``: an optional 1 kHz law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
   for structured feed-forwards and observers; None for the others;
-- ``env_kwargs``: optional, the other device-controller options of the env it runs in (``observer``,
-  ``contact_gate``, ``soft_boundary``, ``residual_limit_nm``, ``control_hz``): a trained policy's come from its metadata.
+- ``env_kwargs``: optional, the other device-controller options of the env it runs in
+  (``CONTROLLER_ENV_KEYS``: ``observer``, ``contact_gate``, ``soft_boundary``, ``residual_limit_nm``,
+  ``control_hz``, ...); a trained policy's come from its metadata.
 
 ``controller_env_kwargs`` is the one place that turns a controller into those env keyword arguments.
 """

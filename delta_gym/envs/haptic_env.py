@@ -31,8 +31,8 @@ from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.dynamics_law import make_residual_law
 from delta_gym.device.gate import ContactGate, as_gate
-from delta_gym.device.safety import SoftBoundary, as_boundary
 from delta_gym.device.observer import ForceObserver
+from delta_gym.device.safety import SoftBoundary, as_boundary
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.observation import ObservationLayout
