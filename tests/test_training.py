@@ -73,7 +73,7 @@ def test_train_saves_a_loadable_policy(train_mod, tmp_path):
         timesteps=300,
         seed=0,
         out=tmp_path,
-        overrides={"learning_starts": 100, **SMALL},
+        overrides={"learning_starts": 100, "env_kwargs": {"episode_s": 1.0}, **SMALL},
         **QUICK,
     )
     assert Path(out) == tmp_path
@@ -82,6 +82,8 @@ def test_train_saves_a_loadable_policy(train_mod, tmp_path):
     meta = json.loads((tmp_path / "policy.json").read_text())
     assert meta["algo"] == "sac" and meta["env_id"] == "DeltaHaptic-v0" and meta["timesteps"] == 300
     assert meta["compensator"] == "analytic" and meta["normalize_obs"] is True and meta["n_envs"] == 1
+    fails = meta["training_failures"]
+    assert fails["episodes"] == 3 and 0 <= fails["failures"] <= 3  # 300 steps, episodes of 100
 
     ctrl = ResidualPolicyController.load(tmp_path / "policy.zip")
     assert ctrl.compensator == "analytic" and ctrl.name == "analytic+SAC residual"

@@ -269,7 +269,7 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
     )
     if not policy_only:
         ctrls.append(FeedforwardController("calibrated"))
-        ctrls.append(IdentifiedDynamicsController("calibrated"))
+        ctrls.append(IdentifiedDynamicsController("calibrated", contact_gate=True))
     for path in [Path(policy)] if policy else shipped_policies():
         try:
             ctrls.append(ResidualPolicyController.load(path))

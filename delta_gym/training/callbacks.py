@@ -167,3 +167,33 @@ class HapticMetrics(BaseCallback):
         for env in self._envs.values():
             env.close()
         self._envs.clear()
+
+
+class TrainingFailures(BaseCallback):
+    """Counts the training episodes and those that ended in a failure (``info["failure"]``: left the
+    workspace, hit a singularity, blew up): the failure rate of exploration. Logged as
+    ``haptic/train_failure_rate`` (cumulative) and kept in ``episodes`` / ``failures`` / ``by_cause``."""
+
+    def __init__(self, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.episodes = 0
+        self.failures = 0
+        self.by_cause: dict[str, int] = {}
+
+    def _on_step(self) -> bool:
+        for done, info in zip(self.locals.get("dones", ()), self.locals.get("infos", ()), strict=False):
+            if not done:
+                continue
+            self.episodes += 1
+            failure = info.get("failure")
+            if failure:
+                self.failures += 1
+                cause = str(failure).split(":", 1)[0]
+                self.by_cause[cause] = self.by_cause.get(cause, 0) + 1
+        if self.episodes:
+            self.logger.record("haptic/train_failure_rate", self.failures / self.episodes)
+        return True
+
+    def summary(self) -> dict[str, Any]:
+        rate = self.failures / self.episodes if self.episodes else float("nan")
+        return {"episodes": self.episodes, "failures": self.failures, "rate": rate, "by_cause": dict(self.by_cause)}

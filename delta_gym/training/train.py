@@ -26,7 +26,7 @@ import numpy as np
 
 from delta_gym.control.policy_file import save_policy
 from delta_gym.errors import DeltaInputError
-from delta_gym.training.callbacks import zero_last_layer
+from delta_gym.training.callbacks import TrainingFailures, zero_last_layer
 from delta_gym.training.hyperparams_file import EVAL_SEED_BASE, literal_kwargs, load_hyperparams, named_objects
 
 __all__ = [
@@ -234,8 +234,10 @@ def train(
                     f.write(f"{self.num_timesteps},{time.perf_counter() - t0:.1f},{self.last_mean_reward:.3f}\n")
             return ok
 
+    failures = TrainingFailures()
     callbacks = [
         *setup.callbacks,
+        failures,
         HeldOutEval(
             eval_env,
             callback_on_new_best=SaveBestStatistics(),
@@ -268,6 +270,7 @@ def train(
         "normalize_obs": setup.normalize,
         "command": " ".join(sys.argv),
         "hyperparams": setup.hyperparams,
+        "training_failures": failures.summary(),
     }
     save_policy(setup.model, out / "policy.zip", meta, setup.venv if setup.normalize else None)
     setup.venv.close()
