@@ -342,6 +342,36 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_calibrate)
 
 
+# --- fit-law -------------------------------------------------------------------------------------
+
+
+def cmd_fit_law(args: argparse.Namespace) -> int:
+    """Fit the structured residual law's parameters on Mix training episodes (Optuna TPE)."""
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.fit_law import fit_history_png, fitted_law_table
+    from delta_gym.training.fit_law import fit_law
+
+    out = check_output_file(args.out or DEFAULT_OUT_ROOT / "fit-law" / "fitted_law.json", "--out")
+    with rich_progress(not args.no_progress) as progress:
+        result = fit_law(trials=args.trials, episodes=args.episodes, seed=args.seed, progress=progress)
+    path = result.write(out)
+    png = fit_history_png(result, out.with_name("fit_history.png"))
+    con = console()
+    con.print(fitted_law_table(result))
+    con.print(f"wrote {path} and {png} (ship it as delta_gym/data/fitted_law.json: residual_law='fitted')")
+    return 0
+
+
+def add_fit_law(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fit-law", help="fit the structured residual law on Mix training episodes (Optuna)")
+    p.add_argument("--out", metavar="FILE", default=None, help="law JSON (default out/fit-law/fitted_law.json)")
+    p.add_argument("--trials", type=int_at_least(1), default=80)
+    p.add_argument("--episodes", type=int_at_least(1), default=24, help="Mix training episodes per trial")
+    p.add_argument("--seed", type=int, default=0, help="seed of the TPE sampler")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_fit_law)
+
+
 # --- identify ------------------------------------------------------------------------------------
 
 
@@ -704,6 +734,7 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench_sim,
     add_calibrate,
     add_identify,
+    add_fit_law,
     add_bench_env,
     add_record,
     add_soak,

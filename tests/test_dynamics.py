@@ -108,3 +108,42 @@ def test_controller_carries_its_law():
     assert isinstance(ctrl.residual_law, IdentifiedDynamicsLaw)
     assert np.array_equal(ctrl.act(np.zeros(24)), np.zeros(3))
     assert "identified" in ctrl.name
+
+
+def test_law_gravity_correction_is_the_regressor_times_the_delta():
+    from delta_gym.model.statics import make_compensator
+
+    delta = (0.002, -0.03, 0.05)
+    law = IdentifiedDynamicsLaw(load_dynamics(), inertia_gain=0.0, friction_gain=0.0, gravity_delta=delta)
+    tau = law.torque(_state())
+    y = make_compensator("analytic").regressor(POSE)
+    assert np.allclose(tau, y @ np.array(delta), rtol=1e-12, atol=1e-15)
+
+
+def test_law_scales_its_dynamic_terms_once_the_hand_is_released():
+    dyn = LumpedDynamics(0.0, 0.0, 0.05, 0.0)
+    law = IdentifiedDynamicsLaw(dyn, friction_gain=1.0, release_force_n=0.2, release_hold_s=0.01, released_gain=0.25)
+    full = np.asarray(law.torque(_state(time_s=0.0)))  # no estimate yet: quiet since t = 0
+    assert np.allclose(law.torque(_state(time_s=0.005)), full)  # quiet for less than the hold time
+    assert np.allclose(law.torque(_state(time_s=0.02)), 0.25 * full)  # released
+    held = _state(time_s=0.021)
+    held.hand_force_est_n = np.array([0.0, 0.3, 0.0])  # the hand is back
+    assert np.allclose(law.torque(held), full)
+    with pytest.raises(DeltaInputError, match="released_gain"):
+        IdentifiedDynamicsLaw(dyn, released_gain=1.5)
+
+
+def test_law_files_round_trip_and_bad_ones_are_refused(tmp_path):
+    from delta_gym.device.dynamics_law import load_law_file, make_residual_law, write_law_file
+
+    law = {"inertia_gain": 0.4, "friction_gain": 0.5, "gravity_delta": [0.0, -0.01, 0.02]}
+    path = write_law_file(tmp_path / "law.json", law, fit={"trials": 1})
+    assert load_law_file(path) == law
+    assert IdentifiedDynamicsLaw(load_dynamics(), **load_law_file(path)).gravity_delta == (0.0, -0.01, 0.02)
+    with pytest.raises(DeltaInputError, match="law file"):
+        write_law_file(tmp_path / "bad.json", {"gain": 1.0})
+    (tmp_path / "bad.json").write_text('{"law": {"gain": 1.0}}')
+    with pytest.raises(DeltaInputError, match="unknown law parameters"):
+        load_law_file(tmp_path / "bad.json")
+    with pytest.raises(DeltaInputError, match="unknown residual law"):
+        make_residual_law("learned")

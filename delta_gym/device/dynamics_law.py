@@ -12,13 +12,17 @@ what friction is left; both gains were chosen on training seeds (see ``FEEDFORWA
 
 from __future__ import annotations
 
+import json
 import math
+from importlib import resources
+from pathlib import Path
 
 from delta_gym.device.servo import ServoState
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_nonnegative, check_number
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
 from delta_gym.model.kinematics import jacobian_t_product_floats
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+from delta_gym.model.statics import gravity_torque_floats
 
 #: Inertia and friction fractions fed forward, chosen on training seeds, never on the benchmark's: 40
 #: episodes of DeltaHapticMix-v0 (seeds 20,000-20,039: drawn operators, randomised devices, let-go),
@@ -39,8 +43,18 @@ HANDLE_ACCEL_CUTOFF_HZ = 20.0
 
 class IdentifiedDynamicsLaw:
     """A 1 kHz residual law: ``inertia_gain`` (m_P J^T a_P + I_d alpha_ddot) + ``friction_gain``
-    (F_c tanh(alpha_dot / v_s) + b alpha_dot), zero while the world renders a force and faded back in
-    over ``CONTACT_FADE_S`` after the last contact."""
+    (F_c tanh(alpha_dot / v_s) + b alpha_dot) + Y(alpha) ``gravity_delta``, zero while the world
+    renders a force and faded back in over ``CONTACT_FADE_S`` after the last contact.
+
+    Two optional parts make the structured law that ``delta-gym fit-law`` fits (``LAW_PARAMETERS``):
+
+    - ``gravity_delta``: corrections (m_disk r in kg m, mass at B_i, mass at P in kg) to the static
+      compensator's lumped masses, as their gravity torque Y(alpha) delta (``statics.gravity_torque_floats``);
+    - release detection, on the virtual force sensor (an env with ``observer=True``): while the
+      estimated hand force has stayed below ``release_force_n`` for ``release_hold_s``, the inertia
+      and friction terms are scaled by ``released_gain`` (a released handle keeps its friction and
+      comes to rest). ``release_force_n = 0`` turns it off.
+    """
 
     def __init__(
         self,
@@ -48,11 +62,22 @@ class IdentifiedDynamicsLaw:
         params: DeltaParams = DEFAULT_PARAMS,
         inertia_gain: float = FEEDFORWARD_GAINS["inertia_gain"],
         friction_gain: float = FEEDFORWARD_GAINS["friction_gain"],
+        gravity_delta: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        release_force_n: float = 0.0,
+        release_hold_s: float = 0.05,
+        released_gain: float = 1.0,
     ) -> None:
         self.dynamics = dynamics
         self.params = params
         self.inertia_gain = float(inertia_gain)
         self.friction_gain = float(friction_gain)
+        delta = tuple(float(v) for v in gravity_delta)
+        if len(delta) != 3 or not all(math.isfinite(v) for v in delta):
+            raise DeltaInputError(f"gravity_delta must be 3 finite values, got {gravity_delta!r}")
+        self.gravity_delta = delta
+        self.release_force_n = check_nonnegative(release_force_n, "release_force_n")
+        self.release_hold_s = check_nonnegative(release_hold_s, "release_hold_s")
+        self.released_gain = check_number(released_gain, "released_gain", 0.0, 1.0)
         self.reset()
 
     def reset(self) -> None:
@@ -61,6 +86,7 @@ class IdentifiedDynamicsLaw:
         self._acc = (0.0, 0.0, 0.0)
         self._last_contact_s = -math.inf
         self._gain_dt = (math.nan, 0.0)  # (dt, low-pass gain at dt), cached
+        self._quiet_since_s: float | None = None  # since when the estimated hand force is small
 
     def torque(self, state: ServoState) -> tuple[float, float, float]:
         """The law's torque (N m, three floats) for the servo's latest reading."""
@@ -88,13 +114,31 @@ class IdentifiedDynamicsLaw:
         cos, sin = math.cos, math.sin
         ca = (cos(alpha[0]), cos(alpha[1]), cos(alpha[2]))
         sa = (sin(alpha[0]), sin(alpha[1]), sin(alpha[2]))
-        jta = jacobian_t_product_floats(ca, sa, _floats(state, "handle_pos_m"), self._acc, self.params)
+        pos = _floats(state, "handle_pos_m")
+        jta = jacobian_t_product_floats(ca, sa, pos, self._acc, self.params)
         mp, idisk, gi = d.platform_mass_kg, d.disk_inertia_kgm2, self.inertia_gain
         fc, vs, b, gf = d.coulomb_nm, d.stiction_speed_radps, d.viscous_nms, self.friction_gain
-        return tuple(
-            fade * (gi * (mp * jta[k] + idisk * qdd[k]) + gf * (fc * math.tanh(qd[k] / vs) + b * qd[k]))
+        dyn = fade * self._hand_gain(state, t)
+        out = [
+            dyn * (gi * (mp * jta[k] + idisk * qdd[k]) + gf * (fc * math.tanh(qd[k] / vs) + b * qd[k]))
             for k in range(3)
-        )
+        ]
+        if self.gravity_delta != (0.0, 0.0, 0.0):
+            grav = gravity_torque_floats(ca, sa, pos, self.gravity_delta, self.params)
+            out = [out[k] + fade * grav[k] for k in range(3)]
+        return (out[0], out[1], out[2])
+
+    def _hand_gain(self, state: ServoState, t: float) -> float:
+        """``released_gain`` once the estimated hand force has been small for ``release_hold_s``, else 1."""
+        if self.release_force_n <= 0.0:
+            return 1.0
+        f = _floats(state, "hand_force_est_n")
+        if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] >= self.release_force_n**2:
+            self._quiet_since_s = None
+            return 1.0
+        if self._quiet_since_s is None:
+            self._quiet_since_s = t
+        return self.released_gain if t - self._quiet_since_s >= self.release_hold_s else 1.0
 
 
 def _floats(state, name: str) -> tuple[float, float, float]:
@@ -107,14 +151,56 @@ def _floats(state, name: str) -> tuple[float, float, float]:
 
 
 #: Names of the residual laws ``make_residual_law`` builds (what an env's ``residual_law`` takes as a string).
-RESIDUAL_LAWS = ("identified",)
+RESIDUAL_LAWS = ("identified", "fitted")
+
+
+#: The fitted law's parameters (``IdentifiedDynamicsLaw`` keyword arguments) that a law file holds.
+LAW_PARAMETERS = (
+    "inertia_gain",
+    "friction_gain",
+    "gravity_delta",
+    "release_force_n",
+    "release_hold_s",
+    "released_gain",
+)
+
+
+def write_law_file(path: str | Path, law: dict, **extra: object) -> Path:
+    """A JSON file ``{"law": {...}, <extra>}`` of ``IdentifiedDynamicsLaw`` parameters (``LAW_PARAMETERS``)."""
+    unknown = set(law) - set(LAW_PARAMETERS)
+    if unknown:
+        raise DeltaInputError(f"a law file holds {LAW_PARAMETERS}, got {sorted(unknown)}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"law": law, **extra}, indent=2) + "\n")
+    return path
+
+
+def load_law_file(path: str | Path | None = None) -> dict:
+    """The law parameters of a file written by ``write_law_file`` (default: the shipped
+    ``delta_gym/data/fitted_law.json``, fitted by ``delta-gym fit-law``)."""
+    if path is None:
+        text = (resources.files("delta_gym") / "data" / "fitted_law.json").read_text()
+    else:
+        text = Path(path).read_text()
+    try:
+        law = dict(json.loads(text)["law"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DeltaInputError(f"not a law file ({exc}): {path or 'the shipped fitted_law.json'}") from exc
+    unknown = set(law) - set(LAW_PARAMETERS)
+    if unknown:
+        raise DeltaInputError(f"unknown law parameters {sorted(unknown)} in {path or 'fitted_law.json'}")
+    return law
 
 
 def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):
     """A residual law from its name (``RESIDUAL_LAWS``: "identified" is ``IdentifiedDynamicsLaw`` on the
-    shipped identified dynamics), or ``spec`` itself when it is already a law or None."""
+    shipped identified dynamics; "fitted" the same law with the parameters of the shipped fitted-law
+    file), or ``spec`` itself when it is already a law or None."""
     if spec is None or not isinstance(spec, str):
         return spec
     if spec == "identified":
         return IdentifiedDynamicsLaw(load_dynamics(), params)
+    if spec == "fitted":
+        return IdentifiedDynamicsLaw(load_dynamics(), params, **load_law_file())
     raise DeltaInputError(f"unknown residual law {spec!r}; choose one of {RESIDUAL_LAWS} or pass a ResidualLaw")

@@ -37,6 +37,7 @@ from delta_gym.model.kinematics import (
     disk_tips,
     fk_components,
     forward_kinematics,
+    jacobian_t_product_floats,
     limb_cross_floats,
     make_fk_floats,
 )
@@ -281,6 +282,17 @@ class GravityCompensator:
 #: Names of the static compensators ``make_compensator`` builds.
 COMPENSATORS = ("none", "analytic", "calibrated", "exact")
 _CALIBRATION_NOTE = "identified by `delta-gym calibrate` from static holding torques of the simulated device"
+
+
+def gravity_torque_floats(ca, sa, xyz, masses: tuple[float, float, float], params: DeltaParams) -> tuple[float, ...]:
+    """Y(alpha) @ masses at one pose on floats (N m): the gravity torque of lumped masses given as
+    (m_disk r, mass at B_i, mass at P), any sign (a correction to a compensator's masses, say).
+    ``ca``, ``sa``: cos and sin of the disk angles; ``xyz``: the FK of the pose. The arithmetic of
+    ``GravityCompensator.regressor``."""
+    g, R = params.gravity_mps2, params.disk_radius_m
+    md, mu, ml = masses
+    jz = jacobian_t_product_floats(ca, sa, xyz, (0.0, 0.0, 1.0), params)
+    return tuple(g * _COS_PHI_F[i] * (md * ca[i] - mu * R * sa[i]) + g * ml * jz[i] for i in range(3))
 
 
 def write_calibration_file(path: str | Path, masses: LumpedMasses, **extra: object) -> Path:
