@@ -138,7 +138,7 @@ def test_law_files_round_trip_and_bad_ones_are_refused(tmp_path):
 
     law = {"inertia_gain": 0.4, "friction_gain": 0.5, "gravity_delta": [0.0, -0.01, 0.02]}
     path = write_law_file(tmp_path / "law.json", law, fit={"trials": 1})
-    assert load_law_file(path) == law
+    assert load_law_file(path) == {**law, "gravity_delta": (0.0, -0.01, 0.02)}
     assert IdentifiedDynamicsLaw(load_dynamics(), **load_law_file(path)).gravity_delta == (0.0, -0.01, 0.02)
     with pytest.raises(DeltaInputError, match="law file"):
         write_law_file(tmp_path / "bad.json", {"gain": 1.0})

@@ -89,3 +89,33 @@ def test_env_with_the_gate_observes_it_and_zeroes_the_residual_in_contact():
         assert seen_contact
     finally:
         env.close()
+
+
+def test_hand_gate_switches_the_residual_off_on_a_released_handle():
+    from delta_gym.device.gate import HandGate, as_hand_gate
+
+    assert as_hand_gate(True) == HandGate() and as_hand_gate(None) is None
+    with pytest.raises(DeltaInputError, match="hand_gate"):
+        as_hand_gate({"force": 1.0})
+    with pytest.raises(DeltaInputError, match="force_sensor=True or observer=True"):
+        DeltaHapticEnv(hand_gate=True)
+    action = np.full(3, 0.2, dtype=np.float32)
+    for operator in (False, True):
+        env = DeltaHapticEnv(force_sensor=True, hand_gate=True, operator=operator, episode_s=0.5)
+        try:
+            env.reset(seed=2)
+            for _ in range(5):
+                _, _, _, _, info = env.step(action)
+            applied = info["total_torque_nm"] - info["compensator_torque_nm"]
+            expected = np.zeros(3) if not operator else 0.2 * env.residual_limit_nm * np.ones(3)
+            assert np.allclose(applied, expected), (operator, applied)
+        finally:
+            env.close()
+
+
+def test_a_gate_can_stay_out_of_the_observation():
+    env = DeltaHapticEnv(force_sensor=True, contact_gate={"observe": False})
+    try:
+        assert env.reset(seed=0)[0].shape == (27,) and env.servo.contact_gate is not None
+    finally:
+        env.close()

@@ -32,7 +32,7 @@ import numpy as np
 from delta_gym.bench.zwidth import ZWidthConfig, z_width
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.base import controller_env_kwargs
-from delta_gym.control.dynamics_ff import IdentifiedDynamicsController
+from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
@@ -252,8 +252,9 @@ def _letgo_drift_mmps(controller: Controller, cfg: BenchConfig, common: dict) ->
 def default_controllers(policy: str | Path | None = None, policy_only: bool = False) -> list[Controller]:
     """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
     inertia feed-forward at the control rate), calibrated+identified dynamics (the identified inertia
-    and friction fed forward at 1 kHz) and the given policy or every shipped one (``policy_only``:
-    the policies alone)."""
+    and friction fed forward at 1 kHz, behind the contact gate), analytic+fitted law (the structured
+    residual fitted on the Mix world) and the given policy or every shipped one, those of
+    ``GATED_POLICIES`` also behind the gates (``policy_only``: the policies alone)."""
     ctrls: list[Controller] = (
         []
         if policy_only
@@ -270,14 +271,25 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
     if not policy_only:
         ctrls.append(FeedforwardController("calibrated"))
         ctrls.append(IdentifiedDynamicsController("calibrated", contact_gate=True))
+        ctrls.append(FittedLawController())
     for path in [Path(policy)] if policy else shipped_policies():
         try:
             ctrls.append(ResidualPolicyController.load(path))
+            if not policy and path.stem in GATED_POLICIES:
+                name = f"{ctrls[-1].name.removesuffix(')')}, gated)"
+                ctrls.append(ResidualPolicyController.load(path, name=name, env_kwargs=GATED_POLICIES[path.stem]))
         except ImportError as exc:  # stable-baselines3 comes with the [train] extra
             import warnings
 
             warnings.warn(f"skipping the residual policy {path.name}: {exc}", stacklevel=2)
     return ctrls
+
+
+#: Shipped policies that the benchmark also runs behind the device's gates (trained without them):
+#: the contact gate (kept out of the observation), the hand gate and the soft boundary.
+GATED_POLICIES: dict[str, dict] = {
+    "residual_sac_forcesensor": {"contact_gate": {"observe": False}, "hand_gate": True, "soft_boundary": True},
+}
 
 
 def shipped_policies() -> list[Path]:

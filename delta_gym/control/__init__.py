@@ -2,13 +2,14 @@
 feed-forward and trained residual policies, and the policy file format."""
 
 from delta_gym.control.base import Controller, StaticController
-from delta_gym.control.dynamics_ff import IdentifiedDynamicsController, IdentifiedDynamicsLaw
+from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController, IdentifiedDynamicsLaw
 from delta_gym.control.feedforward import FeedforwardController
 from delta_gym.control.residual import ResidualPolicyController
 
 __all__ = [
     "Controller",
     "FeedforwardController",
+    "FittedLawController",
     "IdentifiedDynamicsController",
     "IdentifiedDynamicsLaw",
     "ResidualPolicyController",

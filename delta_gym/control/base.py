@@ -49,6 +49,7 @@ CONTROLLER_ENV_KEYS = (
     "observer",
     "contact_gate",
     "soft_boundary",
+    "hand_gate",
     "residual_limit_nm",
     "control_hz",
     "velocity_cutoff_hz",

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from delta_gym.device.dynamics_law import IdentifiedDynamicsLaw
+from delta_gym.control.base import CONTROLLER_ENV_KEYS
+from delta_gym.device.dynamics_law import IdentifiedDynamicsLaw, law_file_data
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
@@ -36,3 +37,16 @@ class IdentifiedDynamicsController:
 
     def reset(self) -> None:
         self.residual_law.reset()
+
+
+class FittedLawController(IdentifiedDynamicsController):
+    """The structured residual fitted on the Mix world (``delta-gym fit-law``): a static compensator
+    plus ``IdentifiedDynamicsLaw`` with the parameters of a law file (default: the shipped
+    ``delta_gym/data/fitted_law.json``), run with the device-controller options it was fitted with
+    (the virtual force sensor, the contact gate, the soft boundary)."""
+
+    def __init__(self, law_file: str | None = None, compensator: str = "analytic", name: str | None = None) -> None:
+        data = law_file_data(law_file)
+        super().__init__(compensator, name=name or f"{compensator}+fitted law (1 kHz, observer)", **data["law"])
+        fitted_with = data.get("env_kwargs") or {}
+        self.env_kwargs = {k: fitted_with[k] for k in CONTROLLER_ENV_KEYS if k in fitted_with}

@@ -42,15 +42,20 @@ class ResidualPolicyController:
 
     @classmethod
     def load(
-        cls, path: str | Path, compensator: str | None = None, name: str | None = None
+        cls,
+        path: str | Path,
+        compensator: str | None = None,
+        name: str | None = None,
+        env_kwargs: dict | None = None,
     ) -> ResidualPolicyController:
-        """Load a policy file (``delta_gym.control.policy_file``)."""
+        """Load a policy file (``delta_gym.control.policy_file``). ``env_kwargs`` adds device-controller
+        options to those it was trained with (a gate around a policy trained without one, say)."""
         policy = load_policy(path)
         comp = compensator or policy.compensator
         sensor = policy.force_sensor
         kwargs = policy.metadata.get("env_kwargs") or {}
         law = kwargs.get("residual_law")
-        extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs}
+        extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs} | dict(env_kwargs or {})
         base = comp + (f"+{law}" if isinstance(law, str) else "")
         name = name or f"{base}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
         return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, policy.clip_obs, sensor, law, extras)

@@ -176,21 +176,29 @@ def write_law_file(path: str | Path, law: dict, **extra: object) -> Path:
     return path
 
 
-def load_law_file(path: str | Path | None = None) -> dict:
-    """The law parameters of a file written by ``write_law_file`` (default: the shipped
-    ``delta_gym/data/fitted_law.json``, fitted by ``delta-gym fit-law``)."""
+def law_file_data(path: str | Path | None = None) -> dict:
+    """The whole JSON of a law file (``law``, and what the fit recorded: ``fit``, ``env_kwargs``);
+    default: the shipped ``delta_gym/data/fitted_law.json``, fitted by ``delta-gym fit-law``."""
     if path is None:
         text = (resources.files("delta_gym") / "data" / "fitted_law.json").read_text()
     else:
         text = Path(path).read_text()
     try:
-        law = dict(json.loads(text)["law"])
+        data = json.loads(text)
+        law = dict(data["law"])
     except (KeyError, TypeError, ValueError) as exc:
         raise DeltaInputError(f"not a law file ({exc}): {path or 'the shipped fitted_law.json'}") from exc
     unknown = set(law) - set(LAW_PARAMETERS)
     if unknown:
         raise DeltaInputError(f"unknown law parameters {sorted(unknown)} in {path or 'fitted_law.json'}")
-    return law
+    if isinstance(law.get("gravity_delta"), list):
+        law["gravity_delta"] = tuple(law["gravity_delta"])
+    return {**data, "law": law}
+
+
+def load_law_file(path: str | Path | None = None) -> dict:
+    """The law parameters (``IdentifiedDynamicsLaw`` keyword arguments) of a law file."""
+    return law_file_data(path)["law"]
 
 
 def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):

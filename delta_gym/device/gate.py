@@ -25,6 +25,8 @@ class ContactGate:
     #: every wall at or below the ungated static compensator's error but the tilted one (+0.6 %).
     off_m: float = 0.01
     on_m: float = 0.04
+    #: put the weight and the clearance in the env's observation (off: a policy trained without the gate)
+    observe: bool = True
 
     def __post_init__(self) -> None:
         check_nonnegative(self.off_m, "ContactGate.off_m")
@@ -50,8 +52,43 @@ def as_gate(spec) -> ContactGate | None:
     if isinstance(spec, ContactGate):
         return spec
     if isinstance(spec, dict):
-        unknown = set(spec) - {"off_m", "on_m"}
+        unknown = set(spec) - {"off_m", "on_m", "observe"}
         if unknown:
-            raise DeltaInputError(f"contact_gate takes off_m and on_m, got {sorted(unknown)}")
+            raise DeltaInputError(f"contact_gate takes off_m, on_m and observe, got {sorted(unknown)}")
         return ContactGate(**spec)
     raise DeltaInputError(f"contact_gate must be True, False, a dict or a ContactGate, got {spec!r}")
+
+
+@dataclass(frozen=True)
+class HandGate:
+    """Switches the control-rate residual off while nobody holds the handle.
+
+    Transparency is for a hand: on a released handle a residual trained to lighten the device pushes it
+    away (36-53 mm/s of drift, measured on the free-space policies). The servo loop reads the hand's
+    force every tick (the force sensor where the device has one, else the virtual force sensor's
+    estimate); once its magnitude has stayed below ``release_force_n`` for ``hold_s`` the residual's
+    weight is 0, and it is 1 again as soon as the force comes back. The 1 kHz law keeps its own
+    release detection (``device.dynamics_law``)."""
+
+    release_force_n: float = 0.05
+    hold_s: float = 0.02
+
+    def __post_init__(self) -> None:
+        check_nonnegative(self.release_force_n, "HandGate.release_force_n")
+        check_nonnegative(self.hold_s, "HandGate.hold_s")
+
+
+def as_hand_gate(spec) -> HandGate | None:
+    """A ``HandGate`` from True (the defaults), False/None (none), a dict of fields or a gate."""
+    if spec is None or spec is False:
+        return None
+    if spec is True:
+        return HandGate()
+    if isinstance(spec, HandGate):
+        return spec
+    if isinstance(spec, dict):
+        unknown = set(spec) - {"release_force_n", "hold_s"}
+        if unknown:
+            raise DeltaInputError(f"hand_gate takes release_force_n and hold_s, got {sorted(unknown)}")
+        return HandGate(**spec)
+    raise DeltaInputError(f"hand_gate must be True, False, a dict or a HandGate, got {spec!r}")

@@ -25,7 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
-from delta_gym.device.gate import ContactGate
+from delta_gym.device.gate import ContactGate, HandGate
 from delta_gym.device.observer import ForceObserver
 from delta_gym.device.safety import SoftBoundary
 from delta_gym.device.sim import DeltaSim
@@ -172,6 +172,8 @@ class ServoLoop:
             law together) down near the virtual world's surfaces and to zero in contact.
         soft_boundary: an optional ``device.safety.SoftBoundary``: a joint past its (moving) edge
             gets the boundary's torque instead of the residual.
+        hand_gate: an optional ``device.gate.HandGate``: the held residual is off while the hand's
+            force (``set_hand_force_reading``, else the observer's estimate) says nobody holds the handle.
     """
 
     def __init__(
@@ -184,6 +186,7 @@ class ServoLoop:
         observer: ForceObserver | None = None,
         contact_gate: ContactGate | None = None,
         soft_boundary: SoftBoundary | None = None,
+        hand_gate: HandGate | None = None,
     ) -> None:
         if not isinstance(sim, DeltaSim):
             raise DeltaInputError(f"sim must be a DeltaSim, got {type(sim).__name__}")
@@ -206,6 +209,12 @@ class ServoLoop:
         if soft_boundary is not None and not isinstance(soft_boundary, SoftBoundary):
             raise DeltaInputError(f"soft_boundary must be a SoftBoundary or None, got {type(soft_boundary).__name__}")
         self.soft_boundary = soft_boundary
+        if hand_gate is not None and not isinstance(hand_gate, HandGate):
+            raise DeltaInputError(f"hand_gate must be a HandGate or None, got {type(hand_gate).__name__}")
+        self.hand_gate = hand_gate
+        self._hand_reading: tuple[float, float, float] | None = None
+        self._quiet_since_s: float | None = None
+        self._hand_w = 1.0
         self._bound = (None, None, None)
         #: Servo ticks on which the soft boundary held at least one joint (since construction).
         self.boundary_ticks = 0
@@ -250,11 +259,18 @@ class ServoLoop:
         self._pos = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
         self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
+        self._hand_reading = self._quiet_since_s = None
+        self._hand_w = 1.0
         if self.residual_law is not None:
             self.residual_law.reset()
         self._sense()
         self._read_once = True
         return self.state
+
+    def set_hand_force_reading(self, force_n: tuple[float, float, float]) -> None:
+        """The force sensor's reading of the hand's force (N, three floats) for the hand gate; without
+        readings the gate uses the observer's estimate."""
+        self._hand_reading = force_n
 
     def set_residual(self, torque_nm) -> None:
         """Hold ``torque_nm`` (3 values, N m) as the control-rate residual from the next tick on."""
@@ -271,6 +287,9 @@ class ServoLoop:
 
     def _command(self) -> None:
         c, r = self._comp, self._res
+        h = self._hand_w
+        if h != 1.0:
+            r = (h * r[0], h * r[1], h * r[2])
         if self.residual_law is not None:
             w = self._law
             r = (r[0] + w[0], r[1] + w[1], r[2] + w[2])
@@ -282,6 +301,17 @@ class ServoLoop:
             # The closed chain couples the joints: a residual left on the others drives the held one on.
             r = tuple(0.0 if b[k] is None else b[k] for k in range(3))
         self._cmd = (c[0] + r[0], c[1] + r[1], c[2] + r[2])
+
+    def _update_hand_gate(self) -> None:
+        f = self._hand_reading if self._hand_reading is not None else self._fhat
+        gate, t = self.hand_gate, self.sim.time_s
+        if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] >= gate.release_force_n**2:
+            self._quiet_since_s = None
+            self._hand_w = 1.0
+            return
+        if self._quiet_since_s is None:
+            self._quiet_since_s = t
+        self._hand_w = 0.0 if t - self._quiet_since_s >= gate.hold_s else 1.0
 
     def _sense(self) -> None:
         sim = self.sim
@@ -335,6 +365,8 @@ class ServoLoop:
             self._bound = self.soft_boundary.torque_floats(a, self._ad, sim.params)
             if self._bound != (None, None, None):
                 self.boundary_ticks += 1
+        if self.hand_gate is not None:
+            self._update_hand_gate()
         gate = self.contact_gate
         if gate is not None:
             self._gate_w = gate.weight(self._clear, f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0)

@@ -30,7 +30,7 @@ from gymnasium import spaces
 from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.dynamics_law import make_residual_law
-from delta_gym.device.gate import ContactGate, as_gate
+from delta_gym.device.gate import ContactGate, HandGate, as_gate, as_hand_gate
 from delta_gym.device.observer import ForceObserver
 from delta_gym.device.safety import SoftBoundary, as_boundary
 from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
@@ -105,6 +105,9 @@ class DeltaHapticEnv(gym.Env):
             defaults, or a dict of its fields): a joint past the boundary's moving edge gets its
             spring-damper instead of the residual. ``info["boundary_ticks"]`` counts the servo ticks
             of the episode on which it held a joint.
+        hand_gate: switch the control-rate residual off while nobody holds the handle
+            (``device.gate.HandGate``), judged from the force sensor (``force_sensor=True``) or the
+            virtual force sensor (``observer=True``; one of the two is required).
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).
     """
@@ -139,6 +142,7 @@ class DeltaHapticEnv(gym.Env):
         residual_law: ResidualLaw | str | None = None,
         contact_gate: bool | dict | ContactGate = False,
         soft_boundary: bool | dict | SoftBoundary = False,
+        hand_gate: bool | dict | HandGate = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
     ) -> None:
@@ -179,6 +183,9 @@ class DeltaHapticEnv(gym.Env):
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         gate = as_gate(contact_gate)
+        hand = as_hand_gate(hand_gate)
+        if hand is not None and not (force_sensor or observer):
+            raise DeltaInputError("hand_gate needs force_sensor=True or observer=True to tell a held handle")
         self.render_mode = render_mode
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
@@ -208,6 +215,7 @@ class DeltaHapticEnv(gym.Env):
                 observer_obj,
                 gate,
                 as_boundary(soft_boundary),
+                hand,
             )
         except BaseException:
             self.sim.close()
@@ -215,7 +223,10 @@ class DeltaHapticEnv(gym.Env):
         self.arm = arm
         self.hand = OperatorHand(arm)
         self.layout = ObservationLayout(
-            self.nominal_drive.joint_torque_limit_nm, self.force_sensor, self.observer, gate is not None
+            self.nominal_drive.joint_torque_limit_nm,
+            self.force_sensor,
+            self.observer,
+            gate is not None and gate.observe,
         )
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
@@ -298,6 +309,7 @@ class DeltaHapticEnv(gym.Env):
         speed_weight = (self.reward.force_scale_n / self.reward.release_speed_scale_mps) ** 2
         release_s = self._release_s
         holding = operator
+        sensed = self.force_sensor and servo.hand_gate is not None
         try:
             # The 1 kHz loop on plain floats: hand, servo tick (device step included), force error.
             for _ in range(self.n_substeps):
@@ -308,6 +320,8 @@ class DeltaHapticEnv(gym.Env):
                     sim.apply_handle_force_floats(f_hand[0], f_hand[1], f_hand[2])
                 else:
                     f_hand = _ZERO3
+                if sensed:
+                    servo.set_hand_force_reading(f_hand)
                 servo.tick()
                 if sim.any_saturated:
                     saturated = True
