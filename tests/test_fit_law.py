@@ -31,3 +31,14 @@ def test_cli_fit_law_writes_the_law_and_its_curve(tmp_path, capsys):
     assert set(data["law"]) >= {"inertia_gain", "gravity_delta"} and data["fit"]["trials"] == 2
     assert (tmp_path / "fit_history.png").stat().st_size > 1000
     assert "Fitted law" in capsys.readouterr().out
+
+
+def test_learning_curves_are_read_and_plotted(tmp_path):
+    from delta_gym.report.curves import learning_curves_png, read_curve
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "curve.csv").write_text("timesteps,wall_s,eval_mean_return\n10000,30.5,-900.0\n20000,61.0,-450.5\n")
+    assert read_curve(run) == ([10000, 20000], [30.5, 61.0], [-900.0, -450.5])
+    png = learning_curves_png({"a run": run}, {"zero residual": -500.0}, tmp_path / "c.png")
+    assert png.stat().st_size > 1000

@@ -20,7 +20,7 @@ from pathlib import Path
 from delta_gym.device.servo import ServoState
 from delta_gym.errors import DeltaInputError, check_nonnegative, check_number
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
-from delta_gym.model.kinematics import jacobian_t_product_floats
+from delta_gym.model.kinematics import jacobian_inv_t_product_floats, jacobian_t_product_floats
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import gravity_torque_floats
 
@@ -118,21 +118,31 @@ class IdentifiedDynamicsLaw:
         jta = jacobian_t_product_floats(ca, sa, pos, self._acc, self.params)
         mp, idisk, gi = d.platform_mass_kg, d.disk_inertia_kgm2, self.inertia_gain
         fc, vs, b, gf = d.coulomb_nm, d.stiction_speed_radps, d.viscous_nms, self.friction_gain
-        dyn = fade * self._hand_gain(state, t)
+        grav = None
+        if self.gravity_delta != (0.0, 0.0, 0.0):
+            grav = gravity_torque_floats(ca, sa, pos, self.gravity_delta, self.params)
+        dyn = fade * self._hand_gain(state, t, ca, sa, pos, grav, fade)
         out = [
             dyn * (gi * (mp * jta[k] + idisk * qdd[k]) + gf * (fc * math.tanh(qd[k] / vs) + b * qd[k]))
             for k in range(3)
         ]
-        if self.gravity_delta != (0.0, 0.0, 0.0):
-            grav = gravity_torque_floats(ca, sa, pos, self.gravity_delta, self.params)
+        if grav is not None:
             out = [out[k] + fade * grav[k] for k in range(3)]
         return (out[0], out[1], out[2])
 
-    def _hand_gain(self, state: ServoState, t: float) -> float:
-        """``released_gain`` once the estimated hand force has been small for ``release_hold_s``, else 1."""
+    def _hand_gain(self, state: ServoState, t: float, ca, sa, pos, grav, fade: float) -> float:
+        """``released_gain`` once the estimated hand force has been small for ``release_hold_s``, else 1.
+
+        The observer explains the command with the static compensator's gravity model, so the law's
+        own gravity correction (part of the command) shows in its estimate as a hand force of
+        -J^-T Y delta: it is added back (measured: a released handle at rest then reads 1e-8 N
+        instead of the 0.4 N that kept the detection from ever firing)."""
         if self.release_force_n <= 0.0:
             return 1.0
         f = _floats(state, "hand_force_est_n")
+        if grav is not None:
+            g = jacobian_inv_t_product_floats(ca, sa, pos, grav, self.params)
+            f = (f[0] + fade * g[0], f[1] + fade * g[1], f[2] + fade * g[2])
         if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] >= self.release_force_n**2:
             self._quiet_since_s = None
             return 1.0
