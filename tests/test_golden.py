@@ -5,7 +5,11 @@ package; the layered package must give the same numbers to 1e-9 (relative, and a
 A change that moves them on purpose (a new default mechanism, say) regenerates the file in the same
 commit and says why (``python tests/test_golden.py`` writes it): the identified-dynamics row was
 added (issue 10), and the reduced spanning tree became the default mechanism (issue 9), which moved
-the numbers; ``DeltaSim(mechanism="full")`` still reproduces the previous file to ~2e-16. The golden run leaves out the
+the numbers; ``DeltaSim(mechanism="full")`` still reproduces the previous file to ~2e-16. Then (issue
+10) the identified-dynamics row moved behind the contact gate at the gains chosen on the Mix world
+(0.5 / 0.3), and the fitted law and the gated force-sensor residual joined the table; the static,
+analytic, calibrated, exact, feed-forward and shipped-policy rows did not change (checked against the
+previous file before regenerating). The golden run leaves out the
 Z-width search and the extended world (flicks, long reaches, other walls, let-go), which have tests of
 their own, to keep CI short.
 """
