@@ -29,6 +29,7 @@ from delta_gym.cli_args import (
     print_error,
 )
 from delta_gym.errors import DeltaInputError
+from delta_gym.training.hyperparams_file import ALGORITHMS
 
 DEFAULT_OUT_ROOT = Path("out")
 
@@ -520,7 +521,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 def add_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train a residual policy (SAC/TD3, zoo-format hyperparameters; [train] extra)")
     p.add_argument("--env", default="DeltaHaptic-v0", help="registered id (with or without the delta_gym: prefix)")
-    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
     p.add_argument("--timesteps", type=int, default=None, help="override n_timesteps of the hyperparameters")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="override n_envs (>1: subprocess workers)")
@@ -549,7 +550,7 @@ def cmd_hyperparams(args: argparse.Namespace) -> int:
 
 def add_hyperparams(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hyperparams", help="the shipped rl-zoo3-format hyperparameters (--path: the file's path)")
-    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
     p.add_argument("--path", action="store_true", help="print the file's path instead of its contents")
     p.set_defaults(func=cmd_hyperparams)
 
@@ -609,7 +610,7 @@ def add_sweep(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
     p.add_argument("--total-trials", type=int, default=None, help="stop all workers at this many finished trials")
     p.add_argument("--env", default="DeltaHaptic-v0")
-    p.add_argument("--algo", default="sac", choices=["sac", "td3"])
+    p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
     p.add_argument("--timesteps", type=int, default=20_000, help="env steps per trial")
     p.add_argument("--n-evaluations", type=int, default=4, help="intermediate evaluations per trial (pruning)")
     p.add_argument("--eval-episodes", type=int, default=2)

@@ -37,17 +37,22 @@ def _observations(n: int = 8) -> list[np.ndarray]:
     return obs
 
 
-@pytest.mark.parametrize("algo", ["sac", "td3"])
+@pytest.mark.parametrize("algo", ["sac", "td3", "tqc"])
 def test_zero_last_layer_starts_at_the_baseline(train_mod, algo):
     """Built as train() builds it, the model's deterministic action is exactly zero everywhere."""
     from stable_baselines3 import SAC, TD3
     from stable_baselines3.common.vec_env import DummyVecEnv
 
+    classes = {"sac": SAC, "td3": TD3}
+    if algo == "tqc":
+        classes["tqc"] = pytest.importorskip("sb3_contrib").TQC
+
     hp = train_mod.load_hyperparams(algo, "DeltaHaptic-v0")
     venv = DummyVecEnv([train_mod.make_env_fn("DeltaHaptic-v0", hp["env_kwargs"] or {})])
     try:
-        model = {"sac": SAC, "td3": TD3}[algo](
-            hp["policy"], venv, seed=0, device="cpu", policy_kwargs=hp["policy_kwargs"], **SMALL
+        extra = {"top_quantiles_to_drop_per_net": hp["top_quantiles_to_drop_per_net"]} if algo == "tqc" else {}
+        model = classes[algo](
+            hp["policy"], venv, seed=0, device="cpu", policy_kwargs=hp["policy_kwargs"], **SMALL, **extra
         )
         obs = np.stack(_observations() + [np.full(24, 5.0, dtype=np.float32)])
         before, _ = model.predict(obs, deterministic=True)

@@ -19,7 +19,7 @@ from delta_gym.errors import DeltaInputError
 #: Seeds of the evaluation episodes during training; the benchmark's held-out seeds are others.
 EVAL_SEED_BASE = 10_000
 #: Algorithms with a shipped hyperparameter file.
-ALGORITHMS = ("sac", "td3")
+ALGORITHMS = ("sac", "td3", "tqc")  # tqc: sb3-contrib's TQC (the [train] extra installs it)
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
 ZOO_KEYS = (
     "n_timesteps",

@@ -105,7 +105,7 @@ def build(
     subproc: bool = True,
     verbose: int = 0,
 ) -> Setup:
-    """Interpret a zoo-format entry ``hp`` and build the model (SB3's SAC or TD3)."""
+    """Interpret a zoo-format entry ``hp`` and build the model (SB3's SAC or TD3, sb3-contrib's TQC)."""
     import torch
     from stable_baselines3 import SAC, TD3
     from stable_baselines3.common.env_util import make_vec_env
@@ -113,6 +113,10 @@ def build(
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFrameStack, VecNormalize
 
     algorithms = {"sac": SAC, "td3": TD3}
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        algorithms["tqc"] = TQC
     if algo not in algorithms:
         raise DeltaInputError(f"algo must be one of {tuple(algorithms)}, got {algo!r}")
     # One thread: on a 2-core machine two torch threads next to the env processes made each gradient
