@@ -11,7 +11,10 @@ computed at the last reading, steps the device, and reads it again:
 4. F_des, the force the virtual world renders at that estimated handle state (zero without one);
 5. the static compensator T = dU/dalpha + J^T F_des;
 6. the command: compensator + the held residual (the control-rate action, N m) + the 1 kHz
-   residual law's torque, if there is a law.
+   residual law's torque, if there is a law. Optional guards shape the residual part: the hand gate
+   (no action on a released handle), the contact gate (none near and in contact with a virtual
+   object: ``device.gate``) and the soft boundary (a joint past its moving edge gets a spring-damper
+   instead: ``device.safety``).
 
 A *residual law* is any object with ``reset()`` and ``torque(state) -> (3,) N m``, called once per
 tick with the loop's ``ServoState``: a structured feed-forward or an observer-based controller lives
