@@ -97,10 +97,11 @@ class DeltaHapticEnv(gym.Env):
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
         task_kwargs: keyword arguments of the named task (a dict or a JSON/YAML file path).
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
-            or its name (``device.dynamics_law.RESIDUAL_LAWS``: "identified").
+            or its name (``device.dynamics_law.RESIDUAL_LAWS``: "identified", or "fitted": the shipped
+            fitted law, which expects ``observer=True``).
         contact_gate: scale the residual (action and law) down near virtual surfaces and to zero in
             contact (``device.gate.ContactGate``: True for its defaults, or a dict of its fields); the
-            gate's weight and the clearance join the observation.
+            gate's weight and the clearance join the observation (unless ``{"observe": False}``).
         soft_boundary: keep the joints off their limits (``device.safety.SoftBoundary``: True for its
             defaults, or a dict of its fields): a joint past the boundary's moving edge gets its
             spring-damper instead of the residual. ``info["boundary_ticks"]`` counts the servo ticks
