@@ -42,3 +42,18 @@ def test_learning_curves_are_read_and_plotted(tmp_path):
     assert read_curve(run) == ([10000, 20000], [30.5, 61.0], [-900.0, -450.5])
     png = learning_curves_png({"a run": run}, {"zero residual": -500.0}, tmp_path / "c.png")
     assert png.stat().st_size > 1000
+
+
+def test_the_shipped_fitted_law_runs_with_what_it_was_fitted_with():
+    from delta_gym.control import FittedLawController
+    from delta_gym.device.dynamics_law import law_file_data, make_residual_law
+
+    data = law_file_data()
+    ctrl = FittedLawController()
+    assert ctrl.env_kwargs == {"observer": True, "contact_gate": True, "soft_boundary": True}
+    assert ctrl.compensator == "analytic" and ctrl.residual_law.gravity_delta == tuple(data["law"]["gravity_delta"])
+    assert (
+        ctrl.residual_law.friction_gain == data["law"]["friction_gain"] == data["refinement"]["chosen"]["friction_gain"]
+    )
+    assert data["fit"]["best_return"] > data["fit"]["first_return"]  # the fit improved on the hand-chosen law
+    assert make_residual_law("fitted").inertia_gain == data["law"]["inertia_gain"]
