@@ -38,7 +38,7 @@ def test_boundary_rejects_bad_settings():
         SoftBoundary(brake_accel_radps2=0.0)
     with pytest.raises(DeltaInputError, match="soft_boundary"):
         as_boundary({"margin": 0.1})
-    with pytest.raises(DeltaInputError, match="soft_boundary"):
+    with pytest.raises(DeltaInputError, match="yes does not exist"):  # a string is a config file
         as_boundary("yes")
     assert as_boundary(True) == SoftBoundary() and as_boundary(False) is None
 

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 from delta_gym.errors import DeltaInputError, check_nonnegative
+from delta_gym.model.config import as_option
 
 
 @dataclass(frozen=True)
@@ -45,18 +46,7 @@ class ContactGate:
 
 def as_gate(spec) -> ContactGate | None:
     """A ``ContactGate`` from True (the defaults), False/None (no gate), a dict of fields or a gate."""
-    if spec is None or spec is False:
-        return None
-    if spec is True:
-        return ContactGate()
-    if isinstance(spec, ContactGate):
-        return spec
-    if isinstance(spec, dict):
-        unknown = set(spec) - {"off_m", "on_m", "observe"}
-        if unknown:
-            raise DeltaInputError(f"contact_gate takes off_m, on_m and observe, got {sorted(unknown)}")
-        return ContactGate(**spec)
-    raise DeltaInputError(f"contact_gate must be True, False, a dict or a ContactGate, got {spec!r}")
+    return as_option(spec, ContactGate, "contact_gate")
 
 
 @dataclass(frozen=True)
@@ -80,15 +70,4 @@ class HandGate:
 
 def as_hand_gate(spec) -> HandGate | None:
     """A ``HandGate`` from True (the defaults), False/None (none), a dict of fields or a gate."""
-    if spec is None or spec is False:
-        return None
-    if spec is True:
-        return HandGate()
-    if isinstance(spec, HandGate):
-        return spec
-    if isinstance(spec, dict):
-        unknown = set(spec) - {"release_force_n", "hold_s"}
-        if unknown:
-            raise DeltaInputError(f"hand_gate takes release_force_n and hold_s, got {sorted(unknown)}")
-        return HandGate(**spec)
-    raise DeltaInputError(f"hand_gate must be True, False, a dict or a HandGate, got {spec!r}")
+    return as_option(spec, HandGate, "hand_gate")

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from delta_gym.errors import DeltaInputError
+from delta_gym.model.config import as_option
 from delta_gym.model.params import DeltaParams
 
 
@@ -78,15 +79,4 @@ class SoftBoundary:
 
 def as_boundary(spec) -> SoftBoundary | None:
     """A ``SoftBoundary`` from True (the defaults), False/None (none), a dict of fields or a boundary."""
-    if spec is None or spec is False:
-        return None
-    if spec is True:
-        return SoftBoundary()
-    if isinstance(spec, SoftBoundary):
-        return spec
-    if isinstance(spec, dict):
-        try:
-            return SoftBoundary(**spec)
-        except TypeError as exc:
-            raise DeltaInputError(f"soft_boundary: {exc}") from None
-    raise DeltaInputError(f"soft_boundary must be True, False, a dict or a SoftBoundary, got {spec!r}")
+    return as_option(spec, SoftBoundary, "soft_boundary")

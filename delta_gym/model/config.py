@@ -86,6 +86,16 @@ def as_config(value: Any, cls: type[T], name: str) -> T:
         raise DeltaInputError(f"{name}: {exc}") from exc
 
 
+def as_option(value: Any, cls: type[T], name: str) -> T | None:
+    """An optional device feature (a gate, the soft boundary): False or None for none, True for
+    ``cls()``'s defaults, else ``as_config`` (an instance, a dict of its fields or a JSON/YAML file)."""
+    if value is None or value is False:
+        return None
+    if value is True:
+        return cls()
+    return as_config(value, cls, name)
+
+
 def as_kwargs(value: Any, target: Callable[..., Any], name: str, skip: Iterable[str] = ("self",)) -> dict[str, Any]:
     """Keyword arguments of ``target`` (a dict or a JSON/YAML file), checked against its signature."""
     data = as_mapping(value, name)
