@@ -229,7 +229,7 @@ class ServoLoop:
         self._fk = make_fk_floats(sim.params)
         self._gv = low_pass_gain(dt, velocity_cutoff_hz)
         self._ga = low_pass_gain(dt, accel_cutoff_hz)
-        self.force_field: ForceField | None = None
+        self.force_field = None
         self._read_once = False
         self._enc = self._enc_prev = self._ad = self._add = _ZERO3
         self._pos = self._pv = self._fdes = _ZERO3
@@ -239,6 +239,18 @@ class ServoLoop:
     @property
     def dt_s(self) -> float:
         return self.sim.dt_s
+
+    @property
+    def force_field(self) -> ForceField | None:
+        """The virtual world that renders F_des (None: F_des = 0)."""
+        return self._field
+
+    @force_field.setter
+    def force_field(self, field: ForceField | None) -> None:
+        self._field = field
+        # Its float paths, looked up once here rather than every tick.
+        self._force_floats = getattr(field, "force_floats", None)
+        self._clearance_floats = getattr(field, "clearance_floats", None)
 
     # -- float views for inner loops
     @property
@@ -352,13 +364,13 @@ class ServoLoop:
             f = _ZERO3
             self._clear = math.inf
         else:
-            force_floats = getattr(field, "force_floats", None)
+            force_floats = self._force_floats
             if force_floats is not None:
                 f = force_floats(x, y, z, pv[0], pv[1], pv[2])
             else:
                 fa = field.force(np.array(pos), np.array(pv))
                 f = (float(fa[0]), float(fa[1]), float(fa[2]))
-            clearance = getattr(field, "clearance_floats", None)
+            clearance = self._clearance_floats
             if clearance is not None:
                 self._clear = clearance(x, y, z)
             else:
