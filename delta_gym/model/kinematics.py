@@ -117,22 +117,30 @@ def limb_cross_floats(c0, c1, c2, s0, s1, s2, x, y, z, R: float, ab: float) -> t
     )  # fmt: skip
 
 
+def jt_det_floats(c0, c1, c2, s0, s1, s2, x, y, z, f0, f1, f2, R: float, ab: float) -> tuple[float, ...]:
+    """J^T f and det V at one pose on floats: (t0, t1, t2, det). ``limb_cross_floats``' arguments
+    plus the force; where det V = 0 it divides by 1 (the callers report singular poses)."""
+    a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z, det, vw0, vw1, vw2 = limb_cross_floats(
+        c0, c1, c2, s0, s1, s2, x, y, z, R, ab
+    )
+    div = det if det != 0 else 1.0
+    return (
+        vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / div,
+        vw1 * (a1x * f0 + a1y * f1 + a1z * f2) / div,
+        vw2 * (a2x * f0 + a2y * f1 + a2z * f2) / div,
+        det,
+    )
+
+
 def jacobian_t_product_floats(ca, sa, xyz, f, params: DeltaParams) -> tuple[float, float, float]:
     """J^T f (N m for a force f in N) at one pose on floats: cos and sin of the three disk angles, the
-    FK ``xyz`` of the pose and f, each three floats. The arithmetic of the compensator's J^T F term;
-    (0, 0, 0) where V is singular (the caller's checks report those poses)."""
-    a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z, det, vw0, vw1, vw2 = limb_cross_floats(
-        ca[0], ca[1], ca[2], sa[0], sa[1], sa[2], xyz[0], xyz[1], xyz[2],
+    FK ``xyz`` of the pose and f, each three floats. The arithmetic of the compensator's J^T F term
+    (``jt_det_floats``); (0, 0, 0) where V is singular (the caller's checks report those poses)."""
+    t0, t1, t2, det = jt_det_floats(
+        ca[0], ca[1], ca[2], sa[0], sa[1], sa[2], xyz[0], xyz[1], xyz[2], f[0], f[1], f[2],
         params.disk_radius_m, params.base_radius_m - params.platform_radius_m,
     )  # fmt: skip
-    if det == 0:
-        return (0.0, 0.0, 0.0)
-    f0, f1, f2 = f
-    return (
-        vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / det,
-        vw1 * (a1x * f0 + a1y * f1 + a1z * f2) / det,
-        vw2 * (a2x * f0 + a2y * f1 + a2z * f2) / det,
-    )
+    return (0.0, 0.0, 0.0) if det == 0 else (t0, t1, t2)
 
 
 def jacobian_inv_t_product_floats(ca, sa, xyz, tau, params: DeltaParams) -> tuple[float, float, float]:

@@ -38,7 +38,7 @@ from delta_gym.model.kinematics import (
     fk_components,
     forward_kinematics,
     jacobian_t_product_floats,
-    limb_cross_floats,
+    jt_det_floats,
     make_fk_floats,
 )
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
@@ -156,16 +156,7 @@ class GravityCompensator:
 
     def _jt_at_floats(self, c0, c1, c2, s0, s1, s2, x, y, z, f0, f1, f2):
         """``_jt_at`` unrolled on floats (bit for bit the same): (t0, t1, t2, det V)."""
-        a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z, det, vw0, vw1, vw2 = limb_cross_floats(
-            c0, c1, c2, s0, s1, s2, x, y, z, self._R, self._ab
-        )
-        div = det if det != 0 else 1.0  # det = 0 only at singular poses, which the caller reports
-        return (
-            vw0 * (a0x * f0 + a0y * f1 + a0z * f2) / div,
-            vw1 * (a1x * f0 + a1y * f1 + a1z * f2) / div,
-            vw2 * (a2x * f0 + a2y * f1 + a2z * f2) / div,
-            det,
-        )
+        return jt_det_floats(c0, c1, c2, s0, s1, s2, x, y, z, f0, f1, f2, self._R, self._ab)
 
     def torque_floats(self, ca, sa, xyz, disc: float, det2: float, force=(0.0, 0.0, 0.0)) -> tuple[float, ...]:
         """The scalar path for one pose, for the servo loop: cos and sin of the three disk angles
