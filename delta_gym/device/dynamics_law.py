@@ -17,6 +17,7 @@ import math
 from importlib import resources
 from pathlib import Path
 
+from delta_gym.device.gate import ReleaseDetector
 from delta_gym.device.servo import ServoState
 from delta_gym.errors import DeltaInputError, check_nonnegative, check_number
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
@@ -86,7 +87,7 @@ class IdentifiedDynamicsLaw:
         self._acc = (0.0, 0.0, 0.0)
         self._last_contact_s = -math.inf
         self._gain_dt = (math.nan, 0.0)  # (dt, low-pass gain at dt), cached
-        self._quiet_since_s: float | None = None  # since when the estimated hand force is small
+        self._release = ReleaseDetector(self.release_force_n, self.release_hold_s)
 
     def torque(self, state: ServoState) -> tuple[float, float, float]:
         """The law's torque (N m, three floats) for the servo's latest reading."""
@@ -143,12 +144,7 @@ class IdentifiedDynamicsLaw:
         if grav is not None:
             g = jacobian_inv_t_product_floats(ca, sa, pos, grav, self.params)
             f = (f[0] + fade * g[0], f[1] + fade * g[1], f[2] + fade * g[2])
-        if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] >= self.release_force_n**2:
-            self._quiet_since_s = None
-            return 1.0
-        if self._quiet_since_s is None:
-            self._quiet_since_s = t
-        return self.released_gain if t - self._quiet_since_s >= self.release_hold_s else 1.0
+        return self.released_gain if self._release.released(t, f) else 1.0
 
 
 def _floats(state, name: str) -> tuple[float, float, float]:

@@ -71,3 +71,26 @@ class HandGate:
 def as_hand_gate(spec) -> HandGate | None:
     """A ``HandGate`` from True (the defaults), False/None (none), a dict of fields or a gate."""
     return as_option(spec, HandGate, "hand_gate")
+
+
+class ReleaseDetector:
+    """Tells a released handle from a reading of the hand's force: released once the force's
+    magnitude has stayed below ``release_force_n`` for ``hold_s``, held again as soon as it comes
+    back. The hand gate and the fitted law's release detection both run one."""
+
+    def __init__(self, release_force_n: float, hold_s: float) -> None:
+        self.release_force_n = float(release_force_n)
+        self.hold_s = float(hold_s)
+        self.reset()
+
+    def reset(self) -> None:
+        self._quiet_since_s: float | None = None
+
+    def released(self, time_s: float, force_n: tuple[float, float, float]) -> bool:
+        f = force_n
+        if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] >= self.release_force_n**2:
+            self._quiet_since_s = None
+            return False
+        if self._quiet_since_s is None:
+            self._quiet_since_s = time_s
+        return time_s - self._quiet_since_s >= self.hold_s

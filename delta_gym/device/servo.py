@@ -28,7 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
-from delta_gym.device.gate import ContactGate, HandGate
+from delta_gym.device.gate import ContactGate, HandGate, ReleaseDetector
 from delta_gym.device.observer import ForceObserver
 from delta_gym.device.safety import SoftBoundary
 from delta_gym.device.sim import DeltaSim
@@ -215,8 +215,8 @@ class ServoLoop:
         if hand_gate is not None and not isinstance(hand_gate, HandGate):
             raise DeltaInputError(f"hand_gate must be a HandGate or None, got {type(hand_gate).__name__}")
         self.hand_gate = hand_gate
+        self._release = None if hand_gate is None else ReleaseDetector(hand_gate.release_force_n, hand_gate.hold_s)
         self._hand_reading: tuple[float, float, float] | None = None
-        self._quiet_since_s: float | None = None
         self._hand_w = 1.0
         self._bound = (None, None, None)
         #: Servo ticks on which the soft boundary held at least one joint (since construction).
@@ -274,8 +274,10 @@ class ServoLoop:
         self._pos = encoder_fk_floats(a[0], a[1], a[2], self.sim.params)
         self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
-        self._hand_reading = self._quiet_since_s = None
+        self._hand_reading = None
         self._hand_w = 1.0
+        if self._release is not None:
+            self._release.reset()
         if self.residual_law is not None:
             self.residual_law.reset()
         self._sense()
@@ -319,14 +321,7 @@ class ServoLoop:
 
     def _update_hand_gate(self) -> None:
         f = self._hand_reading if self._hand_reading is not None else self._fhat
-        gate, t = self.hand_gate, self.sim.time_s
-        if f[0] * f[0] + f[1] * f[1] + f[2] * f[2] >= gate.release_force_n**2:
-            self._quiet_since_s = None
-            self._hand_w = 1.0
-            return
-        if self._quiet_since_s is None:
-            self._quiet_since_s = t
-        self._hand_w = 0.0 if t - self._quiet_since_s >= gate.hold_s else 1.0
+        self._hand_w = 0.0 if self._release.released(self.sim.time_s, f) else 1.0
 
     def _sense(self) -> None:
         sim = self.sim
@@ -380,7 +375,7 @@ class ServoLoop:
             self._bound = self.soft_boundary.torque_floats(a, self._ad, sim.params)
             if self._bound != (None, None, None):
                 self.boundary_ticks += 1
-        if self.hand_gate is not None:
+        if self._release is not None:
             self._update_hand_gate()
         gate = self.contact_gate
         if gate is not None:
