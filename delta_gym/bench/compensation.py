@@ -277,7 +277,7 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
             ctrls.append(ResidualPolicyController.load(path))
             if not policy and path.stem in GATED_POLICIES:
                 name = f"{ctrls[-1].name.removesuffix(')')}, gated)"
-                ctrls.append(ResidualPolicyController.load(path, name=name, env_kwargs=GATED_POLICIES[path.stem]))
+                ctrls.append(ctrls[-1].with_env_kwargs(GATED_POLICIES[path.stem], name))
         except ImportError as exc:  # stable-baselines3 comes with the [train] extra
             import warnings
 

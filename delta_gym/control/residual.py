@@ -42,23 +42,34 @@ class ResidualPolicyController:
 
     @classmethod
     def load(
-        cls,
-        path: str | Path,
-        compensator: str | None = None,
-        name: str | None = None,
-        env_kwargs: dict | None = None,
+        cls, path: str | Path, compensator: str | None = None, name: str | None = None
     ) -> ResidualPolicyController:
-        """Load a policy file (``delta_gym.control.policy_file``). ``env_kwargs`` adds device-controller
-        options to those it was trained with (a gate around a policy trained without one, say)."""
+        """Load a policy file (``delta_gym.control.policy_file``); ``with_env_kwargs`` adds options."""
         policy = load_policy(path)
         comp = compensator or policy.compensator
         sensor = policy.force_sensor
         kwargs = policy.metadata.get("env_kwargs") or {}
         law = kwargs.get("residual_law")
-        extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs} | dict(env_kwargs or {})
+        extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs}
         base = comp + (f"+{law}" if isinstance(law, str) else "")
         name = name or f"{base}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
         return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, policy.clip_obs, sensor, law, extras)
+
+    def with_env_kwargs(self, env_kwargs: dict, name: str) -> ResidualPolicyController:
+        """The same policy (model and normalisation shared, not reloaded) run with more
+        device-controller options: a gate around a policy trained without one, say. Its 1 kHz law,
+        if any, is shared too (reset at every episode)."""
+        return ResidualPolicyController(
+            self.model,
+            self.compensator,
+            name,
+            self.obs_mean,
+            self.obs_var,
+            self.clip_obs,
+            self.force_sensor,
+            self.residual_law,
+            {**self.env_kwargs, **env_kwargs},
+        )
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
