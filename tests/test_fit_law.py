@@ -50,7 +50,7 @@ def test_the_shipped_fitted_law_runs_with_what_it_was_fitted_with():
 
     data = law_file_data()
     ctrl = FittedLawController()
-    assert ctrl.env_kwargs == {"observer": True, "contact_gate": True, "soft_boundary": True}
+    assert ctrl.env_kwargs == {"observer": True, "contact_gate": {"off_m": 0.03, "on_m": 0.08}, "soft_boundary": True}
     assert ctrl.compensator == "analytic" and ctrl.residual_law.gravity_delta == tuple(data["law"]["gravity_delta"])
     assert (
         ctrl.residual_law.friction_gain == data["law"]["friction_gain"] == data["refinement"]["chosen"]["friction_gain"]

@@ -9,7 +9,8 @@ the numbers; ``DeltaSim(mechanism="full")`` still reproduces the previous file t
 10) the identified-dynamics row moved behind the contact gate at the gains chosen on the Mix world
 (0.5 / 0.3), and the fitted law and the gated force-sensor residual joined the table; the static,
 analytic, calibrated, exact, feed-forward and shipped-policy rows did not change (checked against the
-previous file before regenerating). The golden run leaves out the
+previous file before regenerating). Then the fitted law's contact gate widened to 30 / 80 mm (chosen on
+training walls): only its wall RMS moved, to the analytic compensator's exactly. The golden run leaves out the
 Z-width search and the extended world (flicks, long reaches, other walls, let-go), which have tests of
 their own, to keep CI short.
 """

@@ -32,11 +32,14 @@ from delta_gym.progress import ProgressHook, report
 #: Training episodes of the fit: seeds FIT_SEED_BASE, FIT_SEED_BASE + 1, ... (the benchmark's start at 1,000,000).
 FIT_SEED_BASE = 20_000
 #: The env the law is fitted in: the Mix world with the observer, the contact gate and the soft boundary.
+#: The gate hands over to the rendering 30 mm from a surface (fully back at 80 mm), wider than its
+#: default: whatever the law did in the default's approach zone raised the in-contact wall error on
+#: training walls (the shipped law file's "refinement").
 FIT_ENV_KWARGS: dict[str, Any] = {
     "task": "mix",
     "randomize": True,
     "observer": True,
-    "contact_gate": True,
+    "contact_gate": {"off_m": 0.03, "on_m": 0.08},
     "soft_boundary": True,
 }
 #: Search ranges. Gravity corrections span the calibrated-minus-analytic masses (+0.001 kg m,
