@@ -133,6 +133,23 @@ def test_law_scales_its_dynamic_terms_once_the_hand_is_released():
         IdentifiedDynamicsLaw(dyn, released_gain=1.5)
 
 
+def test_law_cancels_friction_only_where_the_hand_pushes_along_the_motion():
+    """The push gate: per joint, the friction term scales with the estimated hand torque along the
+    joint's motion, from 0 (no hand, or a braking hand) to 1 at ``push_torque_nm``."""
+    from delta_gym.model.kinematics import jacobian
+
+    dyn = LumpedDynamics(0.0, 0.0, 0.05, 0.0)
+    full = np.asarray(IdentifiedDynamicsLaw(dyn, inertia_gain=0.0, friction_gain=1.0).torque(_state()))
+    law = IdentifiedDynamicsLaw(dyn, inertia_gain=0.0, friction_gain=1.0, push_torque_nm=0.02)
+    assert np.allclose(law.torque(_state()), 0.0)  # no hand on the handle: the friction stays
+    qd = np.array([1.0, -1.0, 0.5])  # the stand-in's joint speeds
+    tau_hand = np.array([0.04, -0.01, -0.03])  # pushes joint 0 fully, joint 1 half-way, brakes joint 2
+    pushing = _state()
+    pushing.hand_force_est_n = np.linalg.solve(jacobian(POSE).T, tau_hand)
+    assert np.allclose(law.torque(pushing), full * np.array([1.0, 0.5, 0.0]), atol=1e-12)
+    assert np.all(np.sign(tau_hand[:2]) == np.sign(qd[:2]))
+
+
 def test_law_files_round_trip_and_bad_ones_are_refused(tmp_path):
     from delta_gym.device.dynamics_law import load_law_file, make_residual_law, write_law_file
 

@@ -10,7 +10,9 @@ the numbers; ``DeltaSim(mechanism="full")`` still reproduces the previous file t
 (0.5 / 0.3), and the fitted law and the gated force-sensor residual joined the table; the static,
 analytic, calibrated, exact, feed-forward and shipped-policy rows did not change (checked against the
 previous file before regenerating). Then the fitted law's contact gate widened to 30 / 80 mm (chosen on
-training walls): only its wall RMS moved, to the analytic compensator's exactly. The golden run leaves out the
+training walls): only its wall RMS moved, to the analytic compensator's exactly; and the fitted law got
+its push gate (friction cancelled only where the hand pushes along the motion): only its row moved.
+The golden run leaves out the
 Z-width search and the extended world (flicks, long reaches, other walls, let-go), which have tests of
 their own, to keep CI short.
 """

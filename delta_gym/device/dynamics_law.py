@@ -54,7 +54,12 @@ class IdentifiedDynamicsLaw:
     - release detection, on the virtual force sensor (an env with ``observer=True``): while the
       estimated hand force has stayed below ``release_force_n`` for ``release_hold_s``, the inertia
       and friction terms are scaled by ``released_gain`` (a released handle keeps its friction and
-      comes to rest). ``release_force_n = 0`` turns it off.
+      comes to rest). ``release_force_n = 0`` turns it off;
+    - the push gate, also on the virtual force sensor: per joint, the friction term is scaled by the
+      estimated hand torque along the joint's motion, from 0 (no hand, or a hand that brakes: friction
+      then helps it) to 1 at ``push_torque_nm`` (0: no gate). A released handle sliding on keeps all
+      its friction at once, before any release detection could fire (on training seeds the let-go
+      drift's tail went from 8 of 260 episodes over 1 mm/s, up to 25 mm/s, to none, at most 0.26).
     """
 
     def __init__(
@@ -67,6 +72,7 @@ class IdentifiedDynamicsLaw:
         release_force_n: float = 0.0,
         release_hold_s: float = 0.05,
         released_gain: float = 1.0,
+        push_torque_nm: float = 0.0,
     ) -> None:
         self.dynamics = dynamics
         self.params = params
@@ -79,6 +85,7 @@ class IdentifiedDynamicsLaw:
         self.release_force_n = check_nonnegative(release_force_n, "release_force_n")
         self.release_hold_s = check_nonnegative(release_hold_s, "release_hold_s")
         self.released_gain = check_number(released_gain, "released_gain", 0.0, 1.0)
+        self.push_torque_nm = check_nonnegative(push_torque_nm, "push_torque_nm")
         self.reset()
 
     def reset(self) -> None:
@@ -123,8 +130,14 @@ class IdentifiedDynamicsLaw:
         if self.gravity_delta != (0.0, 0.0, 0.0):
             grav = gravity_torque_floats(ca, sa, pos, self.gravity_delta, self.params)
         dyn = fade * self._hand_gain(state, t, ca, sa, pos, grav, fade)
+        push = (1.0, 1.0, 1.0)
+        if self.push_torque_nm > 0.0:
+            fh = self._hand_force(state, ca, sa, pos, grav, fade)
+            th = jacobian_t_product_floats(ca, sa, pos, fh, self.params)
+            r = 1.0 / self.push_torque_nm
+            push = tuple(min(1.0, max(0.0, th[k] * math.copysign(r, qd[k]))) for k in range(3))
         out = [
-            dyn * (gi * (mp * jta[k] + idisk * qdd[k]) + gf * (fc * math.tanh(qd[k] / vs) + b * qd[k]))
+            dyn * (gi * (mp * jta[k] + idisk * qdd[k]) + gf * push[k] * (fc * math.tanh(qd[k] / vs) + b * qd[k]))
             for k in range(3)
         ]
         if grav is not None:
@@ -140,11 +153,16 @@ class IdentifiedDynamicsLaw:
         instead of the 0.4 N that kept the detection from ever firing)."""
         if self.release_force_n <= 0.0:
             return 1.0
+        f = self._hand_force(state, ca, sa, pos, grav, fade)
+        return self.released_gain if self._release.released(t, f) else 1.0
+
+    def _hand_force(self, state: ServoState, ca, sa, pos, grav, fade: float) -> tuple[float, float, float]:
+        """The virtual force sensor's estimate with the law's own gravity correction added back."""
         f = _floats(state, "hand_force_est_n")
         if grav is not None:
             g = jacobian_inv_t_product_floats(ca, sa, pos, grav, self.params)
             f = (f[0] + fade * g[0], f[1] + fade * g[1], f[2] + fade * g[2])
-        return self.released_gain if self._release.released(t, f) else 1.0
+        return f
 
 
 def _floats(state, name: str) -> tuple[float, float, float]:
@@ -168,6 +186,7 @@ LAW_PARAMETERS = (
     "release_force_n",
     "release_hold_s",
     "released_gain",
+    "push_torque_nm",
 )
 
 

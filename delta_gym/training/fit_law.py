@@ -56,6 +56,12 @@ RANGES: dict[str, tuple[float, float]] = {
 }
 
 
+#: Law parameters held fixed in the fit: the Mix return is flat in the push gate (-473 to -481 over
+#: 0.005-0.04 N m on 48 episodes), which was chosen on training let-go and free-space episodes
+#: (the shipped law file's "refinement").
+FIXED: dict[str, float] = {"push_torque_nm": 0.01}
+
+
 @dataclass
 class FitResult:
     law: dict[str, Any]
@@ -85,6 +91,7 @@ def law_kwargs(values: dict[str, float]) -> dict[str, Any]:
         "release_force_n": values["release_force_n"],
         "release_hold_s": values["release_hold_s"],
         "released_gain": values["released_gain"],
+        **FIXED,
     }
 
 
