@@ -449,6 +449,61 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_bench)
 
 
+# --- zwidth-scan ----------------------------------------------------------------------------------
+
+
+def cmd_zwidth_scan(args: argparse.Namespace) -> int:
+    """The buzz of a tapped wall over a grid of stiffnesses: what the Z-width bisection steps through."""
+    out = _check_outputs(args)
+    import numpy as np
+
+    from delta_gym.bench.compensation import default_controllers
+    from delta_gym.bench.zwidth import ZWidthConfig, buzz_scan
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.zwidth import buzz_scan_png, buzz_scan_table
+
+    if not args.k_max > args.k_min > 0:
+        raise DeltaInputError(f"need 0 < --k-min < --k-max, got {args.k_min} and {args.k_max}")
+    known = {c.name: c for c in default_controllers()}
+    missing = [n for n in args.controllers if n not in known]
+    if missing:
+        raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")
+    base = ZWidthConfig()
+    cfg = ZWidthConfig(
+        dampings_nspm=tuple(args.dampings),
+        hold_s=base.hold_s if args.hold_s is None else args.hold_s,
+        episode_s=base.episode_s if args.episode_s is None else args.episode_s,
+    )
+    ks = [float(k) for k in np.geomspace(args.k_min, args.k_max, args.points).round(0)]
+    with rich_progress(not args.no_progress) as progress:
+        scans = {n: buzz_scan(known[n], ks, cfg, progress=progress) for n in args.controllers}
+    console().print(buzz_scan_table(scans, ks, cfg.buzz_limit_n))
+    png = buzz_scan_png(scans, ks, cfg.buzz_limit_n, out / "zwidth_scan.png")
+    data = {"config": {"hold_s": cfg.hold_s, "episode_s": cfg.episode_s}, "stiffnesses_npm": ks, "buzz_n": scans}
+    (out / "zwidth_scan.json").write_text(json.dumps(data, indent=2, default=str) + "\n")
+    print(f"wrote {png} and {out / 'zwidth_scan.json'}")
+    return 0
+
+
+def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("zwidth-scan", help="buzz of a tapped wall over a grid of stiffnesses (what Z-width bisects)")
+    _add_out(p)
+    p.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["analytic", "calibrated", "exact-statics"],
+        help="benchmark controller names (default: analytic calibrated exact-statics)",
+    )
+    p.add_argument("--k-min", type=finite_float, default=15_000.0, help="smallest stiffness (N/m)")
+    p.add_argument("--k-max", type=finite_float, default=60_000.0, help="largest stiffness (N/m)")
+    p.add_argument("--points", type=int_at_least(2), default=10, help="stiffnesses, log-spaced")
+    p.add_argument("--dampings", type=finite_float, nargs="+", default=[0.0, 5.0], help="wall dampings (N s/m)")
+    p.add_argument("--hold-s", type=finite_float, default=None, help="tap hold time (default: the benchmark's)")
+    p.add_argument("--episode-s", type=finite_float, default=None, help="tapping episode (default: the benchmark's)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_zwidth_scan)
+
+
 # --- bench-env -----------------------------------------------------------------------------------
 
 
@@ -724,6 +779,7 @@ def add_soak(sub: argparse._SubParsersAction) -> None:
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
+    add_zwidth_scan,
     add_train,
     add_sweep,
     add_hyperparams,

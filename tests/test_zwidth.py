@@ -43,3 +43,21 @@ def test_z_width_reports_each_damping_within_its_range():
     cfg = ZWidthConfig(dampings_nspm=(0.0,), k_min_npm=1000.0, k_max_npm=128_000.0, iterations=1, episode_s=1.2)
     out = z_width(StaticController("exact"), cfg)
     assert set(out) == {0.0} and 1000.0 <= out[0.0] < 128_000.0
+
+
+def test_buzz_scan_gives_the_buzz_behind_each_verdict():
+    from delta_gym.bench.zwidth import buzz_scan
+
+    analytic = StaticController("analytic")
+    cfg = ZWidthConfig(dampings_nspm=(0.0,), episode_s=1.2)
+    scan = buzz_scan(analytic, [2000.0, 128_000.0], cfg)
+    assert list(scan) == [0.0] and len(scan[0.0]) == 2
+    soft, stiff = scan[0.0]
+    assert soft <= cfg.buzz_limit_n < stiff  # the verdicts of the test above, as numbers
+
+
+def test_zwidth_scan_cli_refuses_unknown_controllers(tmp_path, capsys):
+    from delta_gym.cli import main
+
+    assert main(["zwidth-scan", "--controllers", "no-such", "--out", str(tmp_path)]) == 2
+    assert "unknown controllers" in capsys.readouterr().err

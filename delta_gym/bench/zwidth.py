@@ -13,6 +13,7 @@ bisection on log K between ``k_min_npm`` and ``k_max_npm``, at each wall damping
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +23,9 @@ from delta_gym.control.base import controller_env_kwargs
 from delta_gym.device.identification import zero_phase_lowpass
 from delta_gym.device.servo import ResidualLaw, ServoState
 from delta_gym.envs.haptic_env import DeltaHapticEnv
+from delta_gym.errors import check_positive
 from delta_gym.operator.tasks import TapTask
+from delta_gym.progress import ProgressHook, report
 
 #: Cutoff below which force changes count as the wall's shape rather than buzz (Hz).
 BUZZ_CUTOFF_HZ = 20.0
@@ -77,6 +80,18 @@ def wall_is_stable(
     calibration: str | None = None,
 ) -> bool:
     """Tap a wall of the given stiffness and damping; True if it renders without chatter (module docstring)."""
+    return tapped_wall_buzz_n(controller, stiffness_npm, damping_nspm, cfg, calibration) <= cfg.buzz_limit_n
+
+
+def tapped_wall_buzz_n(
+    controller: Controller,
+    stiffness_npm: float,
+    damping_nspm: float,
+    cfg: ZWidthConfig = ZWidthConfig(),
+    calibration: str | None = None,
+) -> float:
+    """Tap a wall of the given stiffness and damping; the buzz of its settled holds (N, ``wall_buzz_n``;
+    infinite when the episode fails or the handle bounces off)."""
     task = TapTask(stiffness_npm=stiffness_npm, damping_nspm=damping_nspm, hold_s=cfg.hold_s)
     probe = _ForceProbe(getattr(controller, "residual_law", None))
     env = DeltaHapticEnv(
@@ -91,7 +106,7 @@ def wall_is_stable(
         for _ in range(round(cfg.episode_s * env.control_hz)):
             obs, _, terminated, _, _ = env.step(controller.act(obs))
             if terminated:
-                return False
+                return math.inf
     finally:
         env.close()
     t, f = np.asarray(probe.time_s), np.asarray(probe.force_n)
@@ -101,7 +116,28 @@ def wall_is_stable(
     while start < cfg.episode_s:
         settled |= (t >= start) & (t <= start + cfg.settled_fraction * task.hold_s)
         start += cycle
-    return wall_buzz_n(f, settled, cfg.contact_fraction, env.dt_s) <= cfg.buzz_limit_n
+    return wall_buzz_n(f, settled, cfg.contact_fraction, env.dt_s)
+
+
+def buzz_scan(
+    controller: Controller,
+    stiffnesses_npm: Sequence[float],
+    cfg: ZWidthConfig = ZWidthConfig(),
+    calibration: str | None = None,
+    progress: ProgressHook | None = None,
+) -> dict[float, list[float]]:
+    """The buzz (N) at every stiffness of ``stiffnesses_npm``, per damping of ``cfg``: what the Z-width
+    bisection assumes is monotone in the stiffness, to look at."""
+    ks = [check_positive(k, "stiffness") for k in stiffnesses_npm]
+    out: dict[float, list[float]] = {}
+    n, done = len(ks) * len(cfg.dampings_nspm), 0
+    for b in cfg.dampings_nspm:
+        out[b] = []
+        for k in ks:
+            out[b].append(tapped_wall_buzz_n(controller, k, b, cfg, calibration))
+            done += 1
+            report(progress, f"buzz scan: {controller.name}", done, n)
+    return out
 
 
 def wall_buzz_n(force_n: np.ndarray, window: np.ndarray, contact_fraction: float, dt_s: float) -> float:
