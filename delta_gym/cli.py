@@ -275,8 +275,18 @@ def cmd_bench_sim(args: argparse.Namespace) -> int:
         from delta_gym.bench.sim_speed import closure_soak
         from delta_gym.report.speed import soak_table
 
+        solver = None
+        if args.soak_solver is not None:
+            from delta_gym.device.solver import SolverSettings
+
+            outer, _, inner = args.soak_solver.partition("x")
+            if not (outer.isdigit() and inner.isdigit()):
+                raise DeltaInputError(f"--soak-solver takes OUTERxINNER sweeps, e.g. 1x20; got {args.soak_solver!r}")
+            solver = SolverSettings(iterations=int(outer), inner_iterations=int(inner), residual_threshold=0.0)
         with c_stdout_to_stderr(to_stdout), rich_progress(not args.no_progress, stderr=True) as progress:
-            soak = closure_soak(args.soak, seed=args.seed, progress=progress)
+            soak = closure_soak(
+                args.soak, seed=args.seed, progress=progress, solver=solver, soft_boundary=args.soak_soft_boundary
+            )
         con.print(soak_table(soak))
         _write_json(soak, args.json, con)
         return 0
@@ -303,6 +313,13 @@ def add_bench_sim(sub: argparse._SubParsersAction) -> None:
         help="instead: the closure soak, N physics steps of DeltaHaptic-v0 (no friction), uniform random actions",
     )
     p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the soak's actions and episodes")
+    p.add_argument(
+        "--soak-solver",
+        metavar="OUTERxINNER",
+        default=None,
+        help="the soak on other solver sweeps (early exit off), e.g. 1x20 (default: the mechanism's)",
+    )
+    p.add_argument("--soak-soft-boundary", action="store_true", help="the soak with the servo loop's soft boundary")
     p.set_defaults(func=cmd_bench_sim)
 
 
@@ -502,6 +519,44 @@ def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episode-s", type=finite_float, default=None, help="tapping episode (default: the benchmark's)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_zwidth_scan)
+
+
+# --- curves --------------------------------------------------------------------------------------
+
+
+def _label_pair(text: str) -> tuple[str, str]:
+    label, sep, value = text.rpartition("=")
+    if not sep or not label or not value:
+        raise DeltaInputError(f"expected LABEL=VALUE, got {text!r}")
+    return label, value
+
+
+def cmd_curves(args: argparse.Namespace) -> int:
+    """Learning curves of training runs (their curve.csv) against zero-residual returns."""
+    out = check_output_file(args.out, "--out")
+    from delta_gym.report.curves import learning_curves_png
+
+    runs = dict(_label_pair(r) for r in args.runs)
+    for label, run in runs.items():
+        path = Path(run)
+        if not (path / "curve.csv").is_file() and not (path.is_file() and path.name.endswith(".csv")):
+            raise DeltaInputError(f"{label}: no curve.csv in {run}")
+    baselines = {}
+    for b in args.baseline:
+        label, value = _label_pair(b)
+        baselines[label] = finite_float(value)
+    print(f"wrote {learning_curves_png(runs, baselines, out)}")
+    return 0
+
+
+def add_curves(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("curves", help="learning curves of training runs (curve.csv) against zero-residual returns")
+    p.add_argument("runs", nargs="+", metavar="LABEL=RUN", help="a label and a run folder (or its curve.csv)")
+    p.add_argument(
+        "--baseline", nargs="*", default=[], metavar="LABEL=RETURN", help="dashed lines, e.g. the zero residual"
+    )
+    p.add_argument("--out", default="out/curves/learning_curves.png", metavar="FILE", help="PNG to write")
+    p.set_defaults(func=cmd_curves)
 
 
 # --- bench-env -----------------------------------------------------------------------------------
@@ -780,6 +835,7 @@ def add_soak(sub: argparse._SubParsersAction) -> None:
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
     add_zwidth_scan,
+    add_curves,
     add_train,
     add_sweep,
     add_hyperparams,

@@ -172,3 +172,18 @@ def test_soak_command_writes_its_files(tmp_path, capsys):
     assert 0 <= record["max_closure_error_m"] < record["closure_tol_m"]
     assert (out / "soak_rss.png").stat().st_size > 1000
     assert "max loop-closure error" in capsys.readouterr().out
+
+
+def test_curves_plots_runs_and_refuses_bad_pairs(tmp_path, capsys):
+    from delta_gym.cli import main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "curve.csv").write_text("timesteps,wall_s,eval_mean_return\n10000,60.0,-500.0\n20000,120.0,-400.0\n")
+    out = tmp_path / "curves.png"
+    assert main(["curves", f"sac={run}", "--baseline", "zero residual=-450", "--out", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    assert main(["curves", str(run), "--out", str(out)]) == 2
+    assert "LABEL=VALUE" in capsys.readouterr().err
+    assert main(["curves", f"none={tmp_path / 'missing'}", "--out", str(out)]) == 2
+    assert "no curve.csv" in capsys.readouterr().err

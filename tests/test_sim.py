@@ -260,3 +260,14 @@ def test_cable_compliance_is_stable_and_settles_near_rigid(ideal):
         assert np.abs(with_friction.alpha_rad - POSE).max() < 1e-3
     finally:
         with_friction.close()
+
+
+def test_closure_soak_runs_on_other_sweeps_with_the_soft_boundary():
+    from delta_gym.bench.sim_speed import closure_soak
+    from delta_gym.device.solver import SolverSettings
+
+    out = closure_soak(2000, solver=SolverSettings(iterations=1, inner_iterations=20, residual_threshold=0.0),
+                       soft_boundary=True)  # fmt: skip
+    assert out["solver"] == "1 x 20" and out["soft_boundary"] is True
+    assert out["physics_steps"] >= 2000 and out["simulation_failures"] == 0
+    assert 0.0 < out["closure_max_m"] < 1e-4

@@ -356,15 +356,19 @@ def closure_soak(
     mechanism: str = DEFAULT_MECHANISM,
     threshold_m: float = 1e-5,
     progress: ProgressHook | None = None,
+    solver: SolverSettings | None = None,
+    soft_boundary: bool = False,
 ) -> dict:
     """DeltaHaptic-v0 on a friction-free drive under uniform random actions (seeded) for
     ``n_physics_steps`` physics steps; the loop-closure error of every step is recorded by the
     device (``DeltaSim.closure_max_m``, ``closure_count``). Episodes end at the registered time
     limit (400 control steps) or on termination and are reset (seeds from ``seed``); simulation
-    errors count as failures."""
+    errors count as failures. ``solver`` replaces the mechanism's default settings; ``soft_boundary``
+    runs the servo loop's soft boundary (``device.safety``), which keeps the random residual off the
+    joint limits, where the largest closure errors were."""
     from delta_gym.envs.haptic_env import DeltaHapticEnv
 
-    env = DeltaHapticEnv(drive=DriveParams().ideal(), mechanism=mechanism)
+    env = DeltaHapticEnv(drive=DriveParams().ideal(), mechanism=mechanism, solver=solver, soft_boundary=soft_boundary)
     sim = env.sim
     sim.closure_count_above_m = threshold_m
     rng = np.random.default_rng(seed)
@@ -388,8 +392,11 @@ def closure_soak(
                 report(progress, "closure soak", steps, n_physics_steps)
     finally:
         env.close()
+    settings = env.sim.solver
     return {
         "mechanism": mechanism,
+        "solver": f"{settings.iterations} x {settings.inner_iterations}",
+        "soft_boundary": bool(soft_boundary),
         "physics_steps": steps,
         "episodes": episodes,
         "terminated_episodes": terminated,

@@ -169,7 +169,8 @@ def env_speed_table(result: dict) -> Table:
 def soak_table(soak: dict) -> Table:
     """The closure soak's figures."""
     table = Table(
-        title=f"Closure soak: DeltaHaptic-v0, {soak['mechanism']} tree, friction-free, uniform random actions"
+        title=f"Closure soak: DeltaHaptic-v0, {soak['mechanism']} tree ({soak.get('solver', '?')} sweeps"
+        f"{', soft boundary' if soak.get('soft_boundary') else ''}), friction-free, uniform random actions"
     )
     table.add_column("measure")
     table.add_column("value", justify="right")
