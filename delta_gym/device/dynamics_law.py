@@ -129,10 +129,12 @@ class IdentifiedDynamicsLaw:
         grav = None
         if self.gravity_delta != (0.0, 0.0, 0.0):
             grav = gravity_torque_floats(ca, sa, pos, self.gravity_delta, self.params)
-        dyn = fade * self._hand_gain(state, t, ca, sa, pos, grav, fade)
-        push = (1.0, 1.0, 1.0)
-        if self.push_torque_nm > 0.0:
+        fh = None
+        if self.release_force_n > 0.0 or self.push_torque_nm > 0.0:
             fh = self._hand_force(state, ca, sa, pos, grav, fade)
+        dyn = fade * (self.released_gain if fh is not None and self._released(t, fh) else 1.0)
+        push = (1.0, 1.0, 1.0)
+        if fh is not None and self.push_torque_nm > 0.0:
             th = jacobian_t_product_floats(ca, sa, pos, fh, self.params)
             r = 1.0 / self.push_torque_nm
             push = tuple(min(1.0, max(0.0, th[k] * math.copysign(r, qd[k]))) for k in range(3))
@@ -144,20 +146,17 @@ class IdentifiedDynamicsLaw:
             out = [out[k] + fade * grav[k] for k in range(3)]
         return (out[0], out[1], out[2])
 
-    def _hand_gain(self, state: ServoState, t: float, ca, sa, pos, grav, fade: float) -> float:
-        """``released_gain`` once the estimated hand force has been small for ``release_hold_s``, else 1.
+    def _released(self, t: float, hand_force_n: tuple[float, float, float]) -> bool:
+        """The hand has been released: the estimated force has been small for ``release_hold_s``."""
+        return self.release_force_n > 0.0 and self._release.released(t, hand_force_n)
+
+    def _hand_force(self, state: ServoState, ca, sa, pos, grav, fade: float) -> tuple[float, float, float]:
+        """The virtual force sensor's estimate with the law's own gravity correction added back.
 
         The observer explains the command with the static compensator's gravity model, so the law's
         own gravity correction (part of the command) shows in its estimate as a hand force of
         -J^-T Y delta: it is added back (measured: a released handle at rest then reads 1e-8 N
-        instead of the 0.4 N that kept the detection from ever firing)."""
-        if self.release_force_n <= 0.0:
-            return 1.0
-        f = self._hand_force(state, ca, sa, pos, grav, fade)
-        return self.released_gain if self._release.released(t, f) else 1.0
-
-    def _hand_force(self, state: ServoState, ca, sa, pos, grav, fade: float) -> tuple[float, float, float]:
-        """The virtual force sensor's estimate with the law's own gravity correction added back."""
+        instead of the 0.4 N that kept the release detection from ever firing)."""
         f = _floats(state, "hand_force_est_n")
         if grav is not None:
             g = jacobian_inv_t_product_floats(ca, sa, pos, grav, self.params)
