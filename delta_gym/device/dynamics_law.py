@@ -47,7 +47,7 @@ class IdentifiedDynamicsLaw:
     (F_c tanh(alpha_dot / v_s) + b alpha_dot) + Y(alpha) ``gravity_delta``, zero while the world
     renders a force and faded back in over ``CONTACT_FADE_S`` after the last contact.
 
-    Two optional parts make the structured law that ``delta-gym fit-law`` fits (``LAW_PARAMETERS``):
+    Three optional parts make the structured law that ``delta-gym fit-law`` fits (``LAW_PARAMETERS``):
 
     - ``gravity_delta``: corrections (m_disk r in kg m, mass at B_i, mass at P in kg) to the static
       compensator's lumped masses, as their gravity torque Y(alpha) delta (``statics.gravity_torque_floats``);

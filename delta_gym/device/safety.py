@@ -30,8 +30,9 @@ from delta_gym.model.params import DeltaParams
 @dataclass(frozen=True)
 class SoftBoundary:
     """Joint-space virtual walls inside the joint limits whose edges move in with the stopping
-    distance (module docstring). The deceleration of 100 rad/s^2 is about 60 % of what 1.8 N m gives
-    the nominal device at its heaviest pose (reduced inertia up to ~0.0105 kg m^2)."""
+    distance (module docstring). The deceleration counted on, 25 rad/s^2, is well inside what 1.8 N m
+    gives the nominal device at its heaviest pose (reduced inertia up to ~0.0105 kg m^2); a 100 rad/s^2
+    edge left 8 of 16 full-scale runaway residuals to hit the limits (README, "The soft boundary")."""
 
     margin_rad: float = math.radians(3.0)
     brake_accel_radps2: float = 25.0

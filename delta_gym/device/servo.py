@@ -206,14 +206,15 @@ class ServoLoop:
         self.compensator = compensator
         self.residual_law = residual_law
         self.observer = observer
-        if contact_gate is not None and not isinstance(contact_gate, ContactGate):
-            raise DeltaInputError(f"contact_gate must be a ContactGate or None, got {type(contact_gate).__name__}")
+        for name, value, cls in (
+            ("contact_gate", contact_gate, ContactGate),
+            ("soft_boundary", soft_boundary, SoftBoundary),
+            ("hand_gate", hand_gate, HandGate),
+        ):
+            if value is not None and not isinstance(value, cls):
+                raise DeltaInputError(f"{name} must be a {cls.__name__} or None, got {type(value).__name__}")
         self.contact_gate = contact_gate
-        if soft_boundary is not None and not isinstance(soft_boundary, SoftBoundary):
-            raise DeltaInputError(f"soft_boundary must be a SoftBoundary or None, got {type(soft_boundary).__name__}")
         self.soft_boundary = soft_boundary
-        if hand_gate is not None and not isinstance(hand_gate, HandGate):
-            raise DeltaInputError(f"hand_gate must be a HandGate or None, got {type(hand_gate).__name__}")
         self.hand_gate = hand_gate
         self._release = None if hand_gate is None else ReleaseDetector(hand_gate.release_force_n, hand_gate.hold_s)
         self._hand_reading: tuple[float, float, float] | None = None

@@ -95,25 +95,37 @@ def disk_tangents(alpha: ArrayLike, params: DeltaParams = DEFAULT_PARAMS) -> np.
     return _to_world(local)
 
 
-def limb_cross_floats(c0, c1, c2, s0, s1, s2, x, y, z, R: float, ab: float) -> tuple[float, ...]:
-    """The Jacobian's parts on floats for one pose: the columns c_i = v_{i+1} x v_{i+2} of det(V) V^-1,
-    det V and v_i . w_i, as (c0x, c0y, c0z, c1x, ..., c2z, det, vw0, vw1, vw2); J = V^-1 diag(v . w).
-    ``R`` is the disk radius and ``ab`` = a - b; (x, y, z) the FK of the pose."""
+def limb_vectors_floats(c0, c1, c2, s0, s1, s2, x, y, z, R: float, ab: float) -> tuple[float, ...]:
+    """The limb vectors v_i = P - B'_i and v_i . w_i on floats for one pose, as (v0x, v0y, v0z, v1x,
+    ..., v2z, vw0, vw1, vw2). ``R`` is the disk radius and ``ab`` = a - b; (x, y, z) the FK of the pose."""
     S0, S1, S2 = _SIN_PHI_F
     C0, C1, C2 = _COS_PHI_F
     r0, r1, r2 = ab + R * c0, ab + R * c1, ab + R * c2
     v0x, v0y, v0z = x - R * s0, y + S0 * r0, z - C0 * r0
     v1x, v1y, v1z = x - R * s1, y + S1 * r1, z - C1 * r1
     v2x, v2y, v2z = x - R * s2, y + S2 * r2, z - C2 * r2
+    return (
+        v0x, v0y, v0z, v1x, v1y, v1z, v2x, v2y, v2z,
+        v0x * (R * c0) + v0y * (S0 * R * s0) + v0z * (-C0 * R * s0),
+        v1x * (R * c1) + v1y * (S1 * R * s1) + v1z * (-C1 * R * s1),
+        v2x * (R * c2) + v2y * (S2 * R * s2) + v2z * (-C2 * R * s2),
+    )  # fmt: skip
+
+
+def limb_cross_floats(c0, c1, c2, s0, s1, s2, x, y, z, R: float, ab: float) -> tuple[float, ...]:
+    """The Jacobian's parts on floats for one pose: the columns c_i = v_{i+1} x v_{i+2} of det(V) V^-1,
+    det V and v_i . w_i, as (c0x, c0y, c0z, c1x, ..., c2z, det, vw0, vw1, vw2); J = V^-1 diag(v . w).
+    Arguments as in ``limb_vectors_floats``."""
+    v0x, v0y, v0z, v1x, v1y, v1z, v2x, v2y, v2z, vw0, vw1, vw2 = limb_vectors_floats(
+        c0, c1, c2, s0, s1, s2, x, y, z, R, ab
+    )
     a0x, a0y, a0z = v1y * v2z - v1z * v2y, v1z * v2x - v1x * v2z, v1x * v2y - v1y * v2x
     a1x, a1y, a1z = v2y * v0z - v2z * v0y, v2z * v0x - v2x * v0z, v2x * v0y - v2y * v0x
     a2x, a2y, a2z = v0y * v1z - v0z * v1y, v0z * v1x - v0x * v1z, v0x * v1y - v0y * v1x
     return (
         a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z,
         v0x * a0x + v0y * a0y + v0z * a0z,
-        v0x * (R * c0) + v0y * (S0 * R * s0) + v0z * (-C0 * R * s0),
-        v1x * (R * c1) + v1y * (S1 * R * s1) + v1z * (-C1 * R * s1),
-        v2x * (R * c2) + v2y * (S2 * R * s2) + v2z * (-C2 * R * s2),
+        vw0, vw1, vw2,
     )  # fmt: skip
 
 
@@ -147,21 +159,14 @@ def jacobian_inv_t_product_floats(ca, sa, xyz, tau, params: DeltaParams) -> tupl
     """J^-T tau (N for joint torques tau in N m) at one pose on floats: with J = V^-1 diag(v_i . w_i),
     J^-T = V^T diag(1 / v_i . w_i), i.e. sum_i v_i tau_i / (v_i . w_i). Arguments as in
     ``jacobian_t_product_floats``; (0, 0, 0) at an inverse singularity (some v_i . w_i = 0)."""
-    R, ab = params.disk_radius_m, params.base_radius_m - params.platform_radius_m
-    x, y, z = xyz
-    out = [0.0, 0.0, 0.0]
-    for i in range(3):
-        S, C, c, s = _SIN_PHI_F[i], _COS_PHI_F[i], ca[i], sa[i]
-        r = ab + R * c
-        vx, vy, vz = x - R * s, y + S * r, z - C * r
-        vw = vx * (R * c) + vy * (S * R * s) + vz * (-C * R * s)
-        if vw == 0:
-            return (0.0, 0.0, 0.0)
-        k = tau[i] / vw
-        out[0] += vx * k
-        out[1] += vy * k
-        out[2] += vz * k
-    return (out[0], out[1], out[2])
+    v0x, v0y, v0z, v1x, v1y, v1z, v2x, v2y, v2z, vw0, vw1, vw2 = limb_vectors_floats(
+        ca[0], ca[1], ca[2], sa[0], sa[1], sa[2], xyz[0], xyz[1], xyz[2],
+        params.disk_radius_m, params.base_radius_m - params.platform_radius_m,
+    )  # fmt: skip
+    if vw0 == 0 or vw1 == 0 or vw2 == 0:
+        return (0.0, 0.0, 0.0)
+    k0, k1, k2 = tau[0] / vw0, tau[1] / vw1, tau[2] / vw2
+    return (v0x * k0 + v1x * k1 + v2x * k2, v0y * k0 + v1y * k1 + v2y * k2, v0z * k0 + v1z * k1 + v2z * k2)
 
 
 def fk_components(ca, sa, params: DeltaParams, xp=np):
