@@ -11,7 +11,6 @@ untouched (infinite clearance); what the wall renders is the static compensator'
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from delta_gym.errors import DeltaInputError, check_nonnegative
@@ -39,7 +38,7 @@ class ContactGate:
         """1 beyond ``on_m``, 0 within ``off_m`` or in contact, linear between."""
         if in_contact or clearance_m <= self.off_m:
             return 0.0
-        if clearance_m >= self.on_m or math.isinf(clearance_m):
+        if clearance_m >= self.on_m:  # free space: inf
             return 1.0
         return (clearance_m - self.off_m) / (self.on_m - self.off_m)
 
