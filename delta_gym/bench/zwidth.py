@@ -151,23 +151,27 @@ def wall_buzz_n(force_n: np.ndarray, window: np.ndarray, contact_fraction: float
     return float(np.sqrt(np.mean((held - smooth[window]) ** 2)))
 
 
+def z_width_bracket(
+    controller: Controller, cfg: ZWidthConfig, damping_nspm: float, calibration: str | None = None
+) -> tuple[float, float]:
+    """The bisection's bracket at one wall damping (N/m): the stiffest wall found stable and the
+    softest found to buzz. ``(0, k_min_npm)`` when even ``k_min_npm`` chatters; ``(k_max_npm, inf)``
+    when nothing up to it does."""
+    lo, hi = math.log(cfg.k_min_npm), math.log(cfg.k_max_npm)
+    if not wall_is_stable(controller, cfg.k_min_npm, damping_nspm, cfg, calibration):
+        return 0.0, cfg.k_min_npm
+    if wall_is_stable(controller, cfg.k_max_npm, damping_nspm, cfg, calibration):
+        return cfg.k_max_npm, math.inf
+    for _ in range(cfg.iterations):
+        mid = 0.5 * (lo + hi)
+        if wall_is_stable(controller, math.exp(mid), damping_nspm, cfg, calibration):
+            lo = mid
+        else:
+            hi = mid
+    return math.exp(lo), math.exp(hi)
+
+
 def z_width(controller: Controller, cfg: ZWidthConfig = ZWidthConfig(), calibration: str | None = None) -> dict:
     """The largest stable wall stiffness (N/m) at each damping of ``cfg``: ``{damping: stiffness}``.
     0 when even ``k_min_npm`` chatters; ``k_max_npm`` when nothing up to it does."""
-    out = {}
-    for b in cfg.dampings_nspm:
-        lo, hi = math.log(cfg.k_min_npm), math.log(cfg.k_max_npm)
-        if not wall_is_stable(controller, cfg.k_min_npm, b, cfg, calibration):
-            out[b] = 0.0
-            continue
-        if wall_is_stable(controller, cfg.k_max_npm, b, cfg, calibration):
-            out[b] = cfg.k_max_npm
-            continue
-        for _ in range(cfg.iterations):
-            mid = 0.5 * (lo + hi)
-            if wall_is_stable(controller, math.exp(mid), b, cfg, calibration):
-                lo = mid
-            else:
-                hi = mid
-        out[b] = math.exp(lo)
-    return out
+    return {b: z_width_bracket(controller, cfg, b, calibration)[0] for b in cfg.dampings_nspm}
