@@ -421,6 +421,17 @@ def add_identify(sub: argparse._SubParsersAction) -> None:
 # --- bench ---------------------------------------------------------------------------------------
 
 
+def _add_jobs(p: argparse.ArgumentParser) -> None:
+    from delta_gym.bench.parallel import default_jobs
+
+    p.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=default_jobs(),
+        help="worker processes (default: every core, here %(default)s); the results are the same for any count",
+    )
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """The compensation-quality benchmark over every controller."""
     out = _check_outputs(args)
@@ -437,12 +448,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
             progress=progress,
             params=_params(args) if args.params else None,
             policy_only=args.policy_only,
+            jobs=args.jobs,
         )
     con = console(width=None if sys.stdout.isatty() else 100)
     for table in benchmark_tables(results, cfg):
         con.print(table)
     write_benchmark(results, cfg, out)
-    print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark_bars.png, benchmark_timeseries.png")
+    print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark.md, benchmark_bars.png, benchmark_timeseries.png")
     return 0
 
 
@@ -461,6 +473,7 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=positive_int, default=4, help="held-out episodes per speed class")
     p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
     p.add_argument("--policy-only", action="store_true", help="score only the residual policies, no baselines")
+    _add_jobs(p)
     p.add_argument("--no-progress", action="store_true")
     _add_params(p)
     p.set_defaults(func=cmd_bench)
@@ -474,17 +487,13 @@ def cmd_zwidth_scan(args: argparse.Namespace) -> int:
     out = _check_outputs(args)
     import numpy as np
 
-    from delta_gym.bench.compensation import default_controllers
-    from delta_gym.bench.zwidth import ZWidthConfig, buzz_scan
+    from delta_gym.bench.compensation import buzz_scans
+    from delta_gym.bench.zwidth import ZWidthConfig
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.zwidth import buzz_scan_png, buzz_scan_table
 
     if not args.k_max > args.k_min > 0:
         raise DeltaInputError(f"need 0 < --k-min < --k-max, got {args.k_min} and {args.k_max}")
-    known = {c.name: c for c in default_controllers()}
-    missing = [n for n in args.controllers if n not in known]
-    if missing:
-        raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")
     base = ZWidthConfig()
     cfg = ZWidthConfig(
         dampings_nspm=tuple(args.dampings),
@@ -493,7 +502,7 @@ def cmd_zwidth_scan(args: argparse.Namespace) -> int:
     )
     ks = [float(k) for k in np.geomspace(args.k_min, args.k_max, args.points).round(0)]
     with rich_progress(not args.no_progress) as progress:
-        scans = {n: buzz_scan(known[n], ks, cfg, progress=progress) for n in args.controllers}
+        scans = buzz_scans(args.controllers, ks, cfg, jobs=args.jobs, progress=progress)
     console().print(buzz_scan_table(scans, ks, cfg.buzz_limit_n))
     png = buzz_scan_png(scans, ks, cfg.buzz_limit_n, out / "zwidth_scan.png")
     data = {"config": {"hold_s": cfg.hold_s, "episode_s": cfg.episode_s}, "stiffnesses_npm": ks, "buzz_n": scans}
@@ -517,6 +526,7 @@ def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dampings", type=finite_float, nargs="+", default=[0.0, 5.0], help="wall dampings (N s/m)")
     p.add_argument("--hold-s", type=finite_float, default=None, help="tap hold time (default: the benchmark's)")
     p.add_argument("--episode-s", type=finite_float, default=None, help="tapping episode (default: the benchmark's)")
+    _add_jobs(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_zwidth_scan)
 

@@ -1,20 +1,23 @@
-"""The benchmark reproduces the golden results recorded before the package redesign (issue 8).
+"""The benchmark reproduces the golden results: exactly where the numerics are exact, within a
+measured tolerance where a float32 network runs.
 
-``tests/data/golden_bench_quick.json`` is ``delta-gym bench --quick`` as it came out of the flat 0.1
-package; the layered package must give the same numbers to 1e-9 (relative, and absolute near zero).
-A change that moves them on purpose (a new default mechanism, say) regenerates the file in the same
-commit and says why (``python tests/test_golden.py`` writes it): the identified-dynamics row was
-added (issue 10), and the reduced spanning tree became the default mechanism (issue 9), which moved
-the numbers; ``DeltaSim(mechanism="full")`` still reproduces the previous file to ~2e-16. Then (issue
-10) the identified-dynamics row moved behind the contact gate at the gains chosen on the Mix world
-(0.5 / 0.3), and the fitted law and the gated force-sensor residual joined the table; the static,
-analytic, calibrated, exact, feed-forward and shipped-policy rows did not change (checked against the
-previous file before regenerating). Then the fitted law's contact gate widened to 30 / 80 mm (chosen on
-training walls): only its wall RMS moved, to the analytic compensator's exactly; and the fitted law got
-its push gate (friction cancelled only where the hand pushes along the motion): only its row moved.
-The golden run leaves out the
-Z-width search and the extended world (flicks, long reaches, other walls, let-go), which have tests of
-their own, to keep CI short.
+``tests/data/golden_bench_quick.json`` is ``delta-gym bench --quick`` without the Z-width search and
+the extended world (they have tests of their own), to keep CI short. Rows without a neural network
+(physics, static compensators, the float64 laws) must give the same numbers to 1e-9 (relative, and
+absolute near zero) on every machine. Rows with one (``neural_network``) run float32 inference in
+torch, whose kernels differ between CPUs in the last bits, and a closed-loop episode amplifies that:
+each of their numbers has the tolerance in the file's ``neural_tolerance``, measured by
+``python tests/golden_numerics.py`` over the numerics listed in ``numerics`` (MKL's and ATen's
+modes, and one-ulp perturbations of every network output). That command also rewrites the golden
+values; a change that moves them on purpose regenerates the file in the same commit and says why.
+CI runs this test twice: as it is, and under ``MKL_CBWR=COMPATIBLE``, another numerics.
+
+History of the file: the identified-dynamics row was added; the reduced spanning tree became the
+default mechanism (``DeltaSim(mechanism="full")`` still reproduces the earlier file to ~2e-16); the
+identified-dynamics row moved behind the contact gate at the gains chosen on the Mix world; the fitted
+law and the gated force-sensor residual joined; the fitted law's contact gate widened to 30 / 80 mm
+and it got its push gate; then every metric got its 95 % interval (``ci95``) and every row its
+``neural_network`` flag, no value moving.
 """
 
 import dataclasses
@@ -27,6 +30,7 @@ import pytest
 from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
 
 GOLDEN = Path(__file__).parent / "data" / "golden_bench_quick.json"
+EXACT = 1e-9
 
 
 def golden_config() -> BenchConfig:
@@ -34,20 +38,25 @@ def golden_config() -> BenchConfig:
     return dataclasses.replace(BenchConfig.quick(), zwidth=None, extended=False)
 
 
-def _assert_close(expected, actual, where: str) -> None:
+def _assert_close(expected, actual, where: str, path: str = "", tolerance: dict | None = None) -> None:
+    """``actual`` equals ``expected``: floats to 1e-9, or, with ``tolerance``, to its entry for the
+    path (list indices dropped, as ``golden_numerics.flatten`` names them)."""
     if isinstance(expected, dict):
         assert expected.keys() == actual.keys(), where
         for k in expected:
-            _assert_close(expected[k], actual[k], f"{where}/{k}")
+            _assert_close(expected[k], actual[k], f"{where}/{k}", f"{path}/{k}" if path else k, tolerance)
     elif isinstance(expected, list):
         assert len(expected) == len(actual), where
         for i, (e, a) in enumerate(zip(expected, actual, strict=True)):
-            _assert_close(e, a, f"{where}[{i}]")
+            _assert_close(e, a, f"{where}[{i}]", path, tolerance)
     elif isinstance(expected, float) and not isinstance(actual, bool):
         if math.isnan(expected):
             assert math.isnan(actual), where
+        elif tolerance is None:
+            assert actual == pytest.approx(expected, rel=EXACT, abs=EXACT), where
         else:
-            assert actual == pytest.approx(expected, rel=1e-9, abs=1e-9), where
+            tol = tolerance[path]
+            assert actual == expected or abs(actual - expected) <= tol, f"{where}: {actual} vs {expected} (tol {tol})"
     else:
         assert expected == actual, where
 
@@ -59,13 +68,24 @@ def test_quick_benchmark_reproduces_the_golden_results():
     assert golden["config"] == json.loads(json.dumps(dataclasses.asdict(cfg)))
     results = json.loads(json.dumps(run_compensation_benchmark(cfg)))
     assert [r["controller"] for r in results] == [r["controller"] for r in golden["results"]]
+    neural = golden["neural_tolerance"]
+    assert set(neural) == {r["controller"] for r in golden["results"] if r["neural_network"]}
     for expected, actual in zip(golden["results"], results, strict=True):
-        _assert_close(expected, actual, expected["controller"])
+        name = expected["controller"]
+        _assert_close(expected, actual, name, tolerance=neural.get(name))
+
+
+def test_golden_tolerances_are_measured_and_tight_where_the_loop_is_not_chaotic():
+    """The tolerances come from several numerics, and most are far below the values they guard:
+    a tolerance that admitted anything would test nothing."""
+    golden = json.loads(GOLDEN.read_text())
+    assert len(golden["numerics"]) >= 5
+    rows = {r["controller"]: r for r in golden["results"]}
+    for name, tol in golden["neural_tolerance"].items():
+        tight = [p for p in tol if "/" not in p and tol[p] <= 1e-3 * max(abs(rows[name][p]), 1e-9)]
+        metrics = [p for p in tol if "/" not in p]
+        assert len(tight) >= len(metrics) // 3, (name, sorted(set(metrics) - set(tight)))
 
 
 if __name__ == "__main__":
-    cfg = golden_config()
-    GOLDEN.write_text(
-        json.dumps({"config": dataclasses.asdict(cfg), "results": run_compensation_benchmark(cfg)}, indent=1)
-    )
-    print(f"wrote {GOLDEN}")
+    raise SystemExit("regenerate the golden file with: python tests/golden_numerics.py")

@@ -45,10 +45,10 @@ from delta_gym.bench.sections import (  # noqa: F401  (the benchmark's public na
     grid_points,
     run_episode,
 )
-from delta_gym.bench.zwidth import ZWidthConfig
+from delta_gym.bench.zwidth import ZWidthConfig, tapped_wall_buzz_n
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_positive
 from delta_gym.model.params import DeltaParams
 from delta_gym.progress import ProgressHook
 
@@ -271,3 +271,48 @@ def run_compensation_benchmark(
         _WORKER_CONTROLLERS.pop((pol, policy_only), None)
     per = len(names)
     return [assemble(c, parts[k * per : (k + 1) * per]) for k, c in enumerate(ctrls)]
+
+
+@dataclass(frozen=True)
+class _ScanUnit:
+    controller: str
+    stiffness_npm: float
+    damping_nspm: float
+    cfg: ZWidthConfig
+
+
+def _run_scan_unit(unit: _ScanUnit) -> float:
+    key = ("scan", False)
+    if key not in _WORKER_CONTROLLERS:
+        _WORKER_CONTROLLERS[key] = default_controllers()
+    ctrl = next(c for c in _WORKER_CONTROLLERS[key] if c.name == unit.controller)
+    return tapped_wall_buzz_n(ctrl, unit.stiffness_npm, unit.damping_nspm, unit.cfg)
+
+
+def buzz_scans(
+    controllers: list[str],
+    stiffnesses_npm: list[float],
+    cfg: ZWidthConfig,
+    jobs: int = 1,
+    progress: ProgressHook | None = None,
+) -> dict[str, dict[float, list[float]]]:
+    """``bench.zwidth.buzz_scan`` of each named benchmark controller (``default_controllers``), every
+    tapped wall a unit of its own on ``jobs`` workers: ``{name: {damping: [buzz per stiffness]}}``."""
+    known = [c.name for c in default_controllers()]
+    missing = [n for n in controllers if n not in known]
+    if missing:
+        raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")
+    ks = [check_positive(k, "stiffness") for k in stiffnesses_npm]
+    units = [_ScanUnit(n, k, b, cfg) for n in controllers for b in cfg.dampings_nspm for k in ks]
+    buzz = run_units(
+        _run_scan_unit,
+        units,
+        jobs,
+        progress,
+        stage="buzz scan",
+        label=lambda u: f"{u.controller} at {u.stiffness_npm:,.0f} N/m",
+    )
+    out: dict[str, dict[float, list[float]]] = {n: {b: [] for b in cfg.dampings_nspm} for n in controllers}
+    for u, value in zip(units, buzz, strict=True):
+        out[u.controller][u.damping_nspm].append(value)
+    return out

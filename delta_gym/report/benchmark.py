@@ -4,7 +4,8 @@ The figures give every controller one colour (``controller_colors``), the same i
 and in the time series; the exact statics (an oracle) are drawn as a dashed line, the bound the
 others are measured against, not as a bar. Each bar panel names its quantity and unit on the y
 axis and says in its title whether its scale is logarithmic or linear; the ``none`` bar, an order
-of magnitude above the others, is cut at the top of the panel and labelled with its value.
+of magnitude above the others, is cut at the top of the panel and labelled with its value. A black
+line on a bar spans its 95 % interval over the episodes.
 """
 
 from __future__ import annotations
@@ -88,7 +89,8 @@ def benchmark_tables(results: list[dict], cfg: BenchConfig) -> list[Table]:
     tables = []
     for title, keys in groups:
         table = Table(
-            title=f"Compensation quality: {title} (held-out seeds from {cfg.seed_base}; {cfg.episodes} per speed)"
+            title=f"Compensation quality: {title} (held-out seeds from {cfg.seed_base}; {cfg.episodes} per speed)",
+            caption=INTERVALS_CAPTION,
         )
         table.add_column("controller", no_wrap=True, min_width=width)
         for key in keys:
@@ -97,6 +99,10 @@ def benchmark_tables(results: list[dict], cfg: BenchConfig) -> list[Table]:
             table.add_row(r["controller"], *[f"{r[k]:,.0f}" if k in ztypes else _fmt(k, r[k]) for k in keys])
         tables.append(table)
     return tables
+
+
+#: Where the intervals are, under every terminal table.
+INTERVALS_CAPTION = "95 % intervals over episodes: benchmark.md, benchmark.json (ci95), benchmark.csv (*_ci95_lo/hi)"
 
 
 #: Columns of the extended world (``BenchConfig.extended``), shown when the results carry them.
@@ -136,21 +142,53 @@ def benchmark_table(results: list[dict], cfg: BenchConfig) -> Table:
     return table
 
 
+def _cell(key: str, value: float, ci: list[float] | None, zwidth: bool) -> str:
+    fmt = (lambda v: f"{v:,.0f}" if np.isfinite(v) else "inf") if zwidth else (lambda v: _fmt(key, v))
+    if ci is None or ci[0] == ci[1] == value:
+        return fmt(value)
+    return f"{fmt(value)} ({fmt(ci[0])}-{fmt(ci[1])})"
+
+
+def benchmark_markdown(results: list[dict], cfg: BenchConfig) -> str:
+    """Every column as Markdown tables, each value with its 95 % interval in brackets ("value
+    (lo-hi)"; Z-width: the bisection's bracket), in the groups of the terminal tables."""
+    extra, zcols = extended_columns(results), zwidth_columns(results)
+    labels = dict(BENCHMARK_COLUMNS + extra + zcols)
+    groups = [*TABLE_GROUPS, ("extended world", [k for k, _ in extra]), ("Z-width", [k for k, _ in zcols])]
+    lines = [
+        f"Held-out seeds from {cfg.seed_base:,}; {cfg.episodes} episodes per speed class, {cfg.wall_episodes} per "
+        f"wall, {cfg.letgo_count} let-go episodes. In brackets: 95 % bootstrap intervals over the episodes "
+        "(static rows: over the grid points); Z-width: the bisection's bracket.",
+    ]
+    for title, keys in groups:
+        if not keys:
+            continue
+        lines += ["", f"**{title}**", "", "| controller | " + " | ".join(labels[k] for k in keys) + " |"]
+        lines.append("|---|" + "---:|" * len(keys))
+        for r in results:
+            ci = r.get("ci95", {})
+            cells = [_cell(k, r[k], ci.get(k), k.startswith("zwidth_b")) for k in keys]
+            lines.append(f"| {r['controller']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def write_benchmark(results: list[dict], cfg: BenchConfig, out_dir: str | Path) -> list[Path]:
-    """``benchmark.json`` (config and results), ``benchmark.csv`` and the two figures."""
+    """``benchmark.json`` (config and results), ``benchmark.csv``, ``benchmark.md`` (the tables
+    with their intervals) and the two figures."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "benchmark.json").write_text(json.dumps({"config": asdict(cfg), "results": results}, indent=2))
     with (out / "benchmark.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
-        keys = [k for k in results[0] if k != "series"]
-        w.writerow(keys)
+        keys = [k for k in results[0] if k not in ("series", "ci95")]
+        ci_keys = list(results[0].get("ci95", {}))
+        w.writerow(keys + [f"{k}_ci95_{end}" for k in ci_keys for end in ("lo", "hi")])
         for r in results:
-            w.writerow([r[k] for k in keys])
+            w.writerow([r[k] for k in keys] + [v for k in ci_keys for v in r["ci95"][k]])
+    (out / "benchmark.md").write_text(benchmark_markdown(results, cfg))
     plot_benchmark(results, out)
-    return [
-        out / name for name in ("benchmark.json", "benchmark.csv", "benchmark_bars.png", "benchmark_timeseries.png")
-    ]
+    names = ("benchmark.json", "benchmark.csv", "benchmark.md", "benchmark_bars.png", "benchmark_timeseries.png")
+    return [out / name for name in names]
 
 
 def _bar_panel(ax, results: list[dict], key: str, axis_label: str, log: bool, colors: dict[str, str]) -> None:
@@ -164,6 +202,10 @@ def _bar_panel(ax, results: list[dict], key: str, axis_label: str, log: bool, co
     ceiling = top * (3.0 if log else 1.35)
     shown = np.minimum(np.nan_to_num(vals, nan=0.0), ceiling)
     ax.bar(x, shown, color=[colors[n] for n in names], width=0.7)
+    for xi, r, v in zip(x, bars, vals, strict=True):  # the 95 % interval, where there is one to draw
+        ci = r.get("ci95", {}).get(key)
+        if ci is not None and np.isfinite(v) and v <= ceiling and ci[0] < ci[1] and np.isfinite(ci).all():
+            ax.plot([xi, xi], [max(ci[0], 1e-12) if log else ci[0], min(ci[1], ceiling)], color="black", lw=1.0)
     for xi, v, s in zip(x, vals, shown, strict=True):
         if np.isfinite(v) and v > s:  # the none bar: cut at the top, its value written on it
             y = s / 1.15 if log else 0.97 * s
