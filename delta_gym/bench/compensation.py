@@ -30,10 +30,11 @@ Held-out seeds start at BENCH_SEED_BASE; training uses seeds below 100,000.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from delta_gym.bench import sections
+from delta_gym.bench.config import BENCH_SEED_BASE, BenchConfig  # noqa: F401  (public here too)
 from delta_gym.bench.parallel import run_units
 from delta_gym.bench.sections import (  # noqa: F401  (the benchmark's public names, kept here)
     EXTRA_FREE,
@@ -51,33 +52,6 @@ from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamic
 from delta_gym.errors import DeltaInputError, check_positive
 from delta_gym.model.params import DeltaParams
 from delta_gym.progress import ProgressHook
-
-BENCH_SEED_BASE = 1_000_000
-
-
-@dataclass
-class BenchConfig:
-    episodes: int = 4  # per speed class
-    wall_episodes: int = 3
-    grid_per_axis: int = 3
-    grid_half_width_m: float = 0.04
-    drift_points: int = 8
-    episode_s: float = 4.0
-    seed_base: int = BENCH_SEED_BASE
-    zwidth: ZWidthConfig | None = field(default_factory=ZWidthConfig)  # None: skip the Z-width search
-    extended: bool = True  # flicks, long reaches, the other walls and let-go drift
-    letgo_episodes: int | None = None  # None: ``episodes``
-
-    @classmethod
-    def quick(cls) -> BenchConfig:
-        return cls(
-            episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=2, episode_s=1.0, zwidth=ZWidthConfig.quick()
-        )
-
-    @property
-    def letgo_count(self) -> int:
-        """Let-go episodes: ``letgo_episodes``, else ``episodes``."""
-        return self.episodes if self.letgo_episodes is None else self.letgo_episodes
 
 
 def section_names(cfg: BenchConfig) -> list[str]:

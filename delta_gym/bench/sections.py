@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from delta_gym.bench import stats
+from delta_gym.bench.config import BenchConfig
 from delta_gym.bench.zwidth import z_width_bracket
 from delta_gym.control import Controller
 from delta_gym.control.base import controller_env_kwargs
@@ -24,9 +24,6 @@ from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.model.params import DeltaParams
 from delta_gym.operator.hand import ArmParams
 from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask, FreeSpaceTask, MixTask, WallTask
-
-if TYPE_CHECKING:
-    from delta_gym.bench.compensation import BenchConfig
 
 #: A stiff, well-damped hand that holds the handle still for the static measurements.
 STIFF_HAND = ArmParams(
