@@ -54,3 +54,13 @@ def _deprecated_modules() -> list[str]:
 
 
 autosummary_context = {"deprecated_modules": _deprecated_modules()}
+autodoc_inherit_docstrings = False  # Gymnasium's own docstrings (Env.step, ...) are not ours to lint
+
+
+def _plain_bars(app, what, name, obj, options, lines):
+    """Docstrings write norms as |x|: a literal bar, not a reStructuredText substitution."""
+    lines[:] = [line.replace("|", "\\|") for line in lines]
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _plain_bars)

@@ -293,7 +293,7 @@ GATED_POLICIES: dict[str, dict] = {
 
 
 def shipped_policies() -> list[Path]:
-    """The residual policies that ship with the package (delta_gym/policies/*.zip)."""
+    """The residual policies that ship with the package (``delta_gym/policies/*.zip``)."""
     from importlib import resources
 
     folder = Path(str(resources.files("delta_gym") / "policies"))
