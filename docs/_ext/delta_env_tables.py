@@ -31,6 +31,10 @@ OPTIONAL_FIELDS = (
 )
 
 
+#: Columns of a field row: the stored value is the SI value times the scale, clipped to +-bound.
+FIELD_HEADER = ["field", "index", "shape", "bound (stored)", "unit", "stored", "meaning"]
+
+
 def _fmt(value: object) -> str:
     if isinstance(value, float | np.floating):
         return f"{float(value):g}"
@@ -42,7 +46,7 @@ def _field_rows(layout, first_index: int = 0) -> list[list[str]]:
     for field in layout.fields:
         sl = layout.slices[field.name]
         lo, hi = first_index + sl.start, first_index + sl.stop - 1
-        stored = f"value x {_fmt(field.scale)}" if field.scale != 1.0 else "value"
+        stored = f"x {_fmt(field.scale)}" if field.scale != 1.0 else "as is"
         rows.append(
             [
                 f"`{field.name}`",
@@ -50,7 +54,8 @@ def _field_rows(layout, first_index: int = 0) -> list[list[str]]:
                 "(3,)",
                 f"+-{_fmt(field.bound)}",
                 field.unit or "-",
-                f"{field.doc} ({stored}, clipped)",
+                stored,
+                field.doc,
             ]
         )
     return rows
@@ -159,7 +164,7 @@ def render_part(env_id: str, part: str) -> list[nodes.Node]:
                 f"`Box(-bound, bound, shape={shape}, dtype={f['obs_dtype']})`: {shape[0] // 3} fields of 3 values,"
                 " in this order (`env.unwrapped.layout.decode(obs)` returns them by name, in SI units)."
             ),
-            _table(["field", "index", "shape", "bound", "unit", "meaning"], f["obs_rows"]),
+            _table(FIELD_HEADER, f["obs_rows"]),
         ]
     if part == "optional":
         n = f["n_default"]
@@ -169,7 +174,7 @@ def render_part(env_id: str, part: str) -> list[nodes.Node]:
                 " then contact gate, when several are on); the index range given is the field's with its switch"
                 " alone on."
             ),
-            _table(["switch", "field", "index", "shape", "bound", "unit", "meaning"], f["optional_rows"]),
+            _table(["switch", *FIELD_HEADER], f["optional_rows"]),
         ]
     if part == "action":
         return [
@@ -212,7 +217,7 @@ def render_part(env_id: str, part: str) -> list[nodes.Node]:
         ]
         return [
             _para(
-                f"`gym.make(\"delta_gym:{env_id}\", **kwargs)` takes every keyword of `DeltaHapticEnv`;"
+                f'`gym.make("delta_gym:{env_id}", **kwargs)` takes every keyword of `DeltaHapticEnv`;'
                 " their values in this id:"
             ),
             _table(["argument", "value in this id", ""], rows),
