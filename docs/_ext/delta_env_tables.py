@@ -36,9 +36,35 @@ FIELD_HEADER = ["field", "index", "shape", "bound (stored)", "unit", "stored", "
 
 
 def _fmt(value: object) -> str:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type) and value == type(value)():
+        return f"{type(value).__name__}()"
     if isinstance(value, float | np.floating):
         return f"{float(value):g}"
     return repr(value) if isinstance(value, str) else str(value)
+
+
+def _arg_docs(cls) -> dict[str, str]:
+    """The ``Args:`` entries of a class docstring by argument name (``a, b: text`` documents both)."""
+    docs: dict[str, str] = {}
+    names: list[str] = []
+    in_args = False
+    for line in inspect.getdoc(cls).splitlines():
+        if line.strip() == "Args:":
+            in_args = True
+            continue
+        if not in_args:
+            continue
+        if line.startswith("    ") and not line.startswith("     ") and ":" in line:
+            head, text = line.strip().split(":", 1)
+            names = [n.strip() for n in head.split(",")]
+            for name in names:
+                docs[name] = text.strip()
+        elif line.startswith("        "):
+            for name in names:
+                docs[name] += " " + line.strip()
+        elif line.strip():
+            break
+    return docs
 
 
 def _field_rows(layout, first_index: int = 0) -> list[list[str]]:
@@ -79,7 +105,9 @@ def env_facts(env_id: str) -> dict:
         signature = inspect.signature(DeltaHapticEnv.__init__)
         defaults = {n: p.default for n, p in signature.parameters.items() if n != "self"}
         defaults.update(ENV_IDS[env_id])
+        arg_docs = _arg_docs(DeltaHapticEnv)
         facts = {
+            "arg_docs": arg_docs,
             "obs_shape": tuple(obs_space.shape),
             "obs_dtype": str(obs_space.dtype),
             "obs_rows": _field_rows(base.layout),
@@ -125,7 +153,7 @@ class _OneField:
 
 def _inline(text: str) -> list[nodes.Node]:
     """Text with `code` spans as literals."""
-    parts = text.split("`")
+    parts = text.replace("``", "`").split("`")
     return [nodes.literal(p, p) if i % 2 else nodes.Text(p) for i, p in enumerate(parts) if p]
 
 
@@ -212,15 +240,19 @@ def render_part(env_id: str, part: str) -> list[nodes.Node]:
     if part == "arguments":
         registered = f["registered"]
         rows = [
-            [f"`{name}`", f"`{_fmt(value)}`", "set by the id" if name in registered else ""]
+            [
+                f"`{name}`",
+                f"`{_fmt(value)}`" + (" (set by the id)" if name in registered else ""),
+                f["arg_docs"].get(name, ""),
+            ]
             for name, value in f["defaults"].items()
         ]
         return [
             _para(
                 f'`gym.make("delta_gym:{env_id}", **kwargs)` takes every keyword of `DeltaHapticEnv`;'
-                " their values in this id:"
+                " their values in this id, and their meaning from its docstring:"
             ),
-            _table(["argument", "value in this id", ""], rows),
+            _table(["argument", "value in this id", "meaning"], rows),
         ]
     raise ValueError(f"unknown part {part!r}")
 
