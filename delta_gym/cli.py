@@ -230,7 +230,7 @@ def add_urdf(sub: argparse._SubParsersAction) -> None:
 def cmd_validate(args: argparse.Namespace) -> int:
     """Validate the simulated device against the analytic model, print its figures, write its files."""
     _check_outputs(args)
-    from delta_gym.device.validation import run_validation
+    from delta_gym.checks.suite import run_validation
     from delta_gym.report.console import c_stdout_to_stderr, console, rich_progress
     from delta_gym.report.validation import validation_table, write_validation
 
@@ -330,8 +330,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """Record static holding data on the simulated device and identify the lumped masses."""
     path = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "calibrate" / "calibration.json"
     check_output_file(path, "--out")
-    from delta_gym.device.calibration import calibrate
     from delta_gym.device.sim import DeltaSim
+    from delta_gym.firmware.calibration import calibrate
     from delta_gym.report.calibration import calibration_table
     from delta_gym.report.console import console, rich_progress
 
@@ -395,12 +395,17 @@ def add_fit_law(sub: argparse._SubParsersAction) -> None:
 
 def cmd_identify(args: argparse.Namespace) -> int:
     """Record excitation data on the simulated device and identify its lumped inertia and friction."""
-    from delta_gym.device.identification import identify
+    from delta_gym.device.sim import DeltaSim
+    from delta_gym.firmware.identification import identify
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.identification import identification_table
 
-    with rich_progress(not args.no_progress) as progress:
-        result = identify(duration_s=args.duration, seed=args.seed, calibration=args.calibration, progress=progress)
+    sim = DeltaSim()
+    try:
+        with rich_progress(not args.no_progress) as progress:
+            result = identify(sim, sim.drive, args.duration, args.seed, calibration=args.calibration, progress=progress)
+    finally:
+        sim.close()
     path = result.write(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "identify" / "dynamics.json")
     con = console()
     con.print(identification_table(result))

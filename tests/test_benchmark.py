@@ -8,10 +8,10 @@ import pytest
 from delta_gym.bench import compensation as benchmark
 from delta_gym.bench.compensation import STIFF_HAND, BenchConfig, evaluate_controller, grid_points, run_episode
 from delta_gym.control import StaticController
-from delta_gym.device.calibration import fit_lumped_masses
 from delta_gym.device.drive import DriveParams
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.calibration import fit_lumped_masses
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.statics import GravityCompensator, LumpedMasses
 from delta_gym.operator.tasks import WORKSPACE_CENTRE_M, FixedPointTask

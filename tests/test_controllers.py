@@ -130,8 +130,8 @@ def test_a_policy_carries_its_device_controller_into_the_benchmark(tmp_path):
     from delta_gym.control.base import controller_env_kwargs
     from delta_gym.control.policy_file import save_policy
     from delta_gym.control.residual import ResidualPolicyController
-    from delta_gym.device.dynamics_law import IdentifiedDynamicsLaw
     from delta_gym.envs.haptic_env import DeltaHapticEnv
+    from delta_gym.firmware.dynamics_law import IdentifiedDynamicsLaw
 
     kwargs = {"observer": True, "contact_gate": True, "residual_law": "identified", "soft_boundary": True}
     env = DeltaHapticEnv(**kwargs)

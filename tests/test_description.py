@@ -31,9 +31,9 @@ from delta_gym.device.description import (
 )
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim
-from delta_gym.device.validation import random_workspace_poses
 from delta_gym.model.kinematics import forward_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS
+from delta_gym.model.workspace import random_workspace_poses
 
 REPO = Path(__file__).resolve().parents[1]
 TABLE2 = {"disk": 0.255, "long": 0.0338, "short": 0.0085, "platform": 0.7688}

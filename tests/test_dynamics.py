@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from delta_gym.control.dynamics_ff import IdentifiedDynamicsController, IdentifiedDynamicsLaw
-from delta_gym.device.identification import fit_dynamics, identify, zero_phase_lowpass
-from delta_gym.device.servo import ServoState
+from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.identification import fit_dynamics, identify, zero_phase_lowpass
+from delta_gym.firmware.servo import ServoState
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics, regressor
 from delta_gym.model.kinematics import forward_kinematics, jacobian
 from delta_gym.model.statics import make_compensator
@@ -44,7 +45,11 @@ def test_zero_phase_lowpass_has_no_lag():
 def test_identification_recovers_the_dynamics_from_encoders_and_commands():
     """Five seconds of excitation on the nominal device (friction on) identify the moving mass and the
     Coulomb friction close to what the masses and the datasheet say, and explain most of the torque."""
-    result = identify(duration_s=5.0)
+    sim = DeltaSim()
+    try:
+        result = identify(sim, sim.drive, duration_s=5.0)
+    finally:
+        sim.close()
     ref, dyn = result.reference, result.dynamics
     assert dyn.platform_mass_kg == pytest.approx(ref["platform_mass_kg"], rel=0.15)
     assert dyn.coulomb_nm == pytest.approx(ref["coulomb_nm"], rel=0.3)
@@ -151,7 +156,7 @@ def test_law_cancels_friction_only_where_the_hand_pushes_along_the_motion():
 
 
 def test_law_files_round_trip_and_bad_ones_are_refused(tmp_path):
-    from delta_gym.device.dynamics_law import load_law_file, make_residual_law, write_law_file
+    from delta_gym.firmware.dynamics_law import load_law_file, make_residual_law, write_law_file
 
     law = {"inertia_gain": 0.4, "friction_gain": 0.5, "gravity_delta": [0.0, -0.01, 0.02]}
     path = write_law_file(tmp_path / "law.json", law, fit={"trials": 1})

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from delta_gym.cli import main
-from delta_gym.device.dynamics_law import FEEDFORWARD_GAINS, IdentifiedDynamicsLaw, load_law_file
+from delta_gym.firmware.dynamics_law import FEEDFORWARD_GAINS, IdentifiedDynamicsLaw, load_law_file
 from delta_gym.model.dynamics import load_dynamics
 
 pytest.importorskip("optuna")
@@ -46,7 +46,7 @@ def test_learning_curves_are_read_and_plotted(tmp_path):
 
 def test_the_shipped_fitted_law_runs_with_what_it_was_fitted_with():
     from delta_gym.control import FittedLawController
-    from delta_gym.device.dynamics_law import law_file_data, make_residual_law
+    from delta_gym.firmware.dynamics_law import law_file_data, make_residual_law
 
     data = law_file_data()
     ctrl = FittedLawController()

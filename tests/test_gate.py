@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from delta_gym.device.gate import ContactGate, as_gate
-from delta_gym.device.servo import ServoLoop
 from delta_gym.device.sim import DeltaSim
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.gate import ContactGate, as_gate
+from delta_gym.firmware.servo import ServoLoop
 from delta_gym.model.kinematics import forward_kinematics, inverse_kinematics
 from delta_gym.model.statics import make_compensator
 from delta_gym.operator.world import FreeSpace, VirtualWall
@@ -92,7 +92,7 @@ def test_env_with_the_gate_observes_it_and_zeroes_the_residual_in_contact():
 
 
 def test_hand_gate_switches_the_residual_off_on_a_released_handle():
-    from delta_gym.device.gate import HandGate, as_hand_gate
+    from delta_gym.firmware.gate import HandGate, as_hand_gate
 
     assert as_hand_gate(True) == HandGate() and as_hand_gate(None) is None
     with pytest.raises(DeltaInputError, match="hand_gate"):

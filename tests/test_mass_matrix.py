@@ -6,7 +6,7 @@ import pytest
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.dynamics import mass_matrix, response_check
 from delta_gym.device.sim import DeltaSim
-from delta_gym.device.validation import random_workspace_poses
+from delta_gym.model.workspace import random_workspace_poses
 
 POSE = np.array([0.2, -0.1, 0.35])
 

@@ -5,8 +5,8 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+from delta_gym.checks.mujoco_model import MujocoDelta, mujoco_comparison, reduced_inertia  # noqa: E402
 from delta_gym.device.dynamics import mass_matrix  # noqa: E402
-from delta_gym.device.mujoco_model import MujocoDelta, mujoco_comparison, reduced_inertia  # noqa: E402
 from delta_gym.model.kinematics import forward_kinematics  # noqa: E402
 from delta_gym.model.statics import GravityCompensator, LumpedMasses  # noqa: E402
 

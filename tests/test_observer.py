@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from delta_gym.device.drive import DriveParams
-from delta_gym.device.observer import ForceObserver
-from delta_gym.device.servo import ServoLoop
 from delta_gym.device.sim import DeltaSim
+from delta_gym.firmware.observer import ForceObserver
+from delta_gym.firmware.servo import ServoLoop
 from delta_gym.model.dynamics import LumpedDynamics, kinetic_energy_gradient, mass_matrix
 from delta_gym.model.kinematics import jacobian
 

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from delta_gym.device.safety import SoftBoundary, as_boundary
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.safety import SoftBoundary, as_boundary
 from delta_gym.model.params import DEFAULT_PARAMS
 
 

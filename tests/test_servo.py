@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from delta_gym.device.servo import ServoLoop, ServoState, encoder_fk
 from delta_gym.device.sim import DeltaSim
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.envs.observation import ObservationLayout
+from delta_gym.firmware.servo import ServoLoop, ServoState, encoder_fk
 from delta_gym.model.kinematics import forward_kinematics
 from delta_gym.model.statics import make_compensator
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from delta_gym.device import validation as validate
+from delta_gym.checks import validation as validate
 from delta_gym.device.bullet import pb
 from delta_gym.device.description import build_mechanism, link_frames
 from delta_gym.device.drive import DriveParams, Encoders

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from delta_gym import cli
+from delta_gym.checks.suite import run_validation
 from delta_gym.device.description import closures_json, gravity_torque_truth, urdf_text
-from delta_gym.device.validation import run_validation
 from delta_gym.model.kinematics import jacobian
 from delta_gym.model.params import DEFAULT_PARAMS
 from delta_gym.report.validation import write_validation

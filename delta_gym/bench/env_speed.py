@@ -53,8 +53,8 @@ def _env_loop(env_id: str, mechanism: str, steps: int, params: DeltaParams | Non
 
 
 def _device_loops(mechanism: str, steps: int, params: DeltaParams | None = None):
-    from delta_gym.device.servo import ServoLoop
     from delta_gym.device.sim import DeltaSim
+    from delta_gym.firmware.servo import ServoLoop
     from delta_gym.model.statics import make_compensator
 
     sim = DeltaSim(mechanism=mechanism) if params is None else DeltaSim(params, mechanism=mechanism)

@@ -38,16 +38,17 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from delta_gym.checks.validation import closure_in_motion, statics_check
 from delta_gym.device.bullet import pb
 from delta_gym.device.description import DEFAULT_MECHANISM, MECHANISMS
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.dynamics import response_check
-from delta_gym.device.servo import ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
-from delta_gym.device.validation import closure_in_motion, random_workspace_poses, statics_check
 from delta_gym.errors import SimulationError
+from delta_gym.firmware.servo import ServoLoop
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
+from delta_gym.model.workspace import random_workspace_poses
 from delta_gym.progress import ProgressHook, report
 
 #: A pose off the symmetric home, so all three joints carry different loads (rad).
@@ -364,7 +365,7 @@ def closure_soak(
     device (``DeltaSim.closure_max_m``, ``closure_count``). Episodes end at the registered time
     limit (400 control steps) or on termination and are reset (seeds from ``seed``); simulation
     errors count as failures. ``solver`` replaces the mechanism's default settings; ``soft_boundary``
-    runs the servo loop's soft boundary (``device.safety``), which keeps the random residual off the
+    runs the servo loop's soft boundary (``firmware.safety``), which keeps the random residual off the
     joint limits, where the largest closure errors were."""
     from delta_gym.envs.haptic_env import DeltaHapticEnv
 

@@ -16,9 +16,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from delta_gym.device.servo import ServoState
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import check_choice, check_int
+from delta_gym.firmware.servo import ServoState
 from delta_gym.progress import ProgressHook, report
 
 #: Consecutive exceptions after which the soak gives up (something is permanently broken).

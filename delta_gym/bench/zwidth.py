@@ -20,10 +20,10 @@ import numpy as np
 
 from delta_gym.control import Controller
 from delta_gym.control.base import controller_env_kwargs
-from delta_gym.device.identification import zero_phase_lowpass
-from delta_gym.device.servo import ResidualLaw, ServoState
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import check_positive
+from delta_gym.firmware.identification import zero_phase_lowpass
+from delta_gym.firmware.servo import ResidualLaw, ServoState
 from delta_gym.operator.tasks import TapTask
 from delta_gym.progress import ProgressHook, report
 

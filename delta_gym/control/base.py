@@ -8,7 +8,7 @@ A device controller has up to three parts, as on a real haptic device:
   ``exact`` (the simulated device's own mass split: an oracle no real device has);
 - ``act(observation) -> action``: the residual in [-1, 1]^3 at the control rate, scaled by the env's
   residual limit. Zero for the static controllers; a trained policy for the learned ones;
-- ``residual_law``: an optional 1 kHz law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
+- ``residual_law``: an optional 1 kHz law run in the servo loop (``delta_gym.firmware.servo.ResidualLaw``),
   for structured feed-forwards and observers; None for the others;
 - ``env_kwargs``: optional, the other device-controller options of the env it runs in
   (``CONTROLLER_ENV_KEYS``: ``observer``, ``contact_gate``, ``soft_boundary``, ``residual_limit_nm``,
@@ -24,8 +24,8 @@ from typing import Protocol
 
 import numpy as np
 
-from delta_gym.device.servo import ResidualLaw
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.servo import ResidualLaw
 from delta_gym.model.statics import COMPENSATORS
 
 

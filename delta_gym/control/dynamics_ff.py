@@ -1,19 +1,19 @@
 """The identified-dynamics baseline as a controller: a static compensator plus the identified
-inertia and friction fed forward at 1 kHz (``device.dynamics_law.IdentifiedDynamicsLaw``)."""
+inertia and friction fed forward at 1 kHz (``firmware.dynamics_law.IdentifiedDynamicsLaw``)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from delta_gym.control.base import CONTROLLER_ENV_KEYS
-from delta_gym.device.dynamics_law import IdentifiedDynamicsLaw, law_file_data
+from delta_gym.firmware.dynamics_law import IdentifiedDynamicsLaw, law_file_data
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
 
 class IdentifiedDynamicsController:
     """A static compensator plus ``IdentifiedDynamicsLaw`` in the servo loop; no control-rate action.
-    ``contact_gate`` runs it behind the servo loop's contact gate (``device.gate``)."""
+    ``contact_gate`` runs it behind the servo loop's contact gate (``firmware.gate``)."""
 
     def __init__(
         self,

@@ -8,7 +8,7 @@ import numpy as np
 
 from delta_gym.control.base import CONTROLLER_ENV_KEYS
 from delta_gym.control.policy_file import load_policy
-from delta_gym.device.dynamics_law import make_residual_law
+from delta_gym.firmware.dynamics_law import make_residual_law
 
 
 class ResidualPolicyController:

@@ -213,6 +213,7 @@ class DeltaSim(SimWorld):
         self._ext_force = None
         self._time_s = 0.0
         self._last_torque = (0.0, 0.0, 0.0)
+        self._command_nm = (0.0, 0.0, 0.0)
         self._saturated = (False, False, False)
         self._read()
 
@@ -298,7 +299,24 @@ class DeltaSim(SimWorld):
         floor = math.floor
         return (floor(a[0] / res) * res, floor(a[1] / res) * res, floor(a[2] / res) * res)
 
+    #: The firmware's reading of the encoders (``firmware.protocol.DeviceProtocol``).
+    read_encoders = encoder_floats
+
+    @property
+    def torque_limit_nm(self) -> float:
+        """The drive's torque limit at a disk (N m)."""
+        return self.drive.joint_torque_limit_nm
+
     # -- stepping -----------------------------------------------------------------------------
+    def command_torques(self, torque_nm) -> None:
+        """The disk torques (N m, three floats) that ``advance`` steps with, as a motor driver holds
+        its last command (zero after ``reset``); no checks, as ``step_fast``."""
+        self._command_nm = torque_nm
+
+    def advance(self) -> None:
+        """One physics step with the torques of ``command_torques`` (``step_fast`` of them)."""
+        self.step_fast(self._command_nm)
+
     def apply_handle_force(self, force_n: ArrayLike) -> None:
         """An external force (N, base frame) on the handle point P during the next step only."""
         self._require_open()

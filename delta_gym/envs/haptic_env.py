@@ -29,11 +29,6 @@ from gymnasium import spaces
 
 from delta_gym.device.description import DEFAULT_MECHANISM
 from delta_gym.device.drive import DriveParams
-from delta_gym.device.dynamics_law import make_residual_law
-from delta_gym.device.gate import ContactGate, HandGate, as_gate, as_hand_gate
-from delta_gym.device.observer import ForceObserver
-from delta_gym.device.safety import SoftBoundary, as_boundary
-from delta_gym.device.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.observation import ObservationLayout
 from delta_gym.envs.randomization import randomize_dynamics
@@ -52,6 +47,11 @@ from delta_gym.errors import (
     check_number,
     check_positive,
 )
+from delta_gym.firmware.dynamics_law import make_residual_law
+from delta_gym.firmware.gate import ContactGate, HandGate, as_gate, as_hand_gate
+from delta_gym.firmware.observer import ForceObserver
+from delta_gym.firmware.safety import SoftBoundary, as_boundary
+from delta_gym.firmware.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.model.config import as_config, as_kwargs
 from delta_gym.model.dynamics import load_dynamics
 from delta_gym.model.kinematics import inverse_kinematics
@@ -83,7 +83,7 @@ class DeltaHapticEnv(gym.Env):
         force_scale_n, action_penalty, failure_penalty, max_step_cost: the reward (``reward.Reward``).
         randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
         force_sensor: add the measured hand force to the observation.
-        observer: run the virtual force sensor (``device.observer.ForceObserver``: encoders, commands,
+        observer: run the virtual force sensor (``firmware.observer.ForceObserver``: encoders, commands,
             M(alpha), the compensator's gravity model, the identified friction) in the servo loop and
             add its estimate of the hand force to the observation.
         operator: False releases the handle (no hand force): for drift measurements. A task's episode
@@ -96,18 +96,18 @@ class DeltaHapticEnv(gym.Env):
         mechanism: the device's spanning tree, "reduced" (default) or "full" (``DeltaSim``).
         calibration: calibration file of ``compensator="calibrated"`` (default: the shipped one).
         task_kwargs: keyword arguments of the named task (a dict or a JSON/YAML file path).
-        residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.device.servo.ResidualLaw``),
-            or its name (``device.dynamics_law.RESIDUAL_LAWS``: "identified", or "fitted": the shipped
+        residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.firmware.servo.ResidualLaw``),
+            or its name (``firmware.dynamics_law.RESIDUAL_LAWS``: "identified", or "fitted": the shipped
             fitted law, which expects ``observer=True``).
         contact_gate: scale the residual (action and law) down near virtual surfaces and to zero in
-            contact (``device.gate.ContactGate``: True for its defaults, or a dict of its fields); the
+            contact (``firmware.gate.ContactGate``: True for its defaults, or a dict of its fields); the
             gate's weight and the clearance join the observation (unless ``{"observe": False}``).
-        soft_boundary: keep the joints off their limits (``device.safety.SoftBoundary``: True for its
+        soft_boundary: keep the joints off their limits (``firmware.safety.SoftBoundary``: True for its
             defaults, or a dict of its fields): a joint past the boundary's moving edge gets its
             spring-damper instead of the residual. ``info["boundary_ticks"]`` counts the servo ticks
             of the episode on which it held a joint.
         hand_gate: switch the control-rate residual off while nobody holds the handle
-            (``device.gate.HandGate``), judged from the force sensor (``force_sensor=True``) or the
+            (``firmware.gate.HandGate``), judged from the force sensor (``force_sensor=True``) or the
             virtual force sensor (``observer=True``; one of the two is required).
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from delta_gym.device.servo import ServoState
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.servo import ServoState
 
 #: Scale of the acceleration estimate in the observation (brings rad/s^2 to the order of the rest).
 ACCEL_OBS_SCALE = 0.01
@@ -72,8 +72,8 @@ class ObservationLayout:
         torque_limit_nm: the drive's torque limit at the disks; the compensator entry is bounded at
             twice that.
         force_sensor: add the measured hand force.
-        observer: add the virtual force sensor's estimate (``device.observer``).
-        contact_gate: add the contact gate's weight and the clearance (``device.gate``).
+        observer: add the virtual force sensor's estimate (``firmware.observer``).
+        contact_gate: add the contact gate's weight and the clearance (``firmware.gate``).
     """
 
     def __init__(

@@ -7,7 +7,7 @@ per disk, and Coulomb plus viscous friction per joint.
 of the point mass exactly; ``I_d`` lumps each half disk, the upper parts of its parallelogram and
 the motor's reflected rotor inertia; ``tanh`` smooths the Coulomb friction below the stiction speed
 ``v_s`` so that a feed-forward fades out at rest. The model is linear in (m_P, I_d, F_c, b), which is
-what a practitioner identifies by least squares from excitation data (``device.identification``).
+what a practitioner identifies by least squares from excitation data (``firmware.identification``).
 Gravity is the static compensator's business (``model.statics``), not this model's.
 """
 

@@ -31,6 +31,7 @@ from delta_gym.model.kinematics import (
     SINGULAR_CONDITION,
     forward_kinematics,
     forward_kinematics_masked,
+    inverse_kinematics,
     inverse_kinematics_masked,
     near_singularity,
     singularity_measures,
@@ -444,6 +445,17 @@ def safe_points_in_ball(
         if len(out) >= n:
             return np.array(out[:n])
     raise MotionGenerationError(f"fewer than {n} usable points in {max_batches} batches around {centre}")
+
+
+def random_workspace_poses(
+    n: int, seed: int, params: DeltaParams = DEFAULT_PARAMS, radius_m: float = 0.06
+) -> np.ndarray:
+    """``n`` joint vectors of handle positions drawn uniformly in a ball around the home pose
+    (inside the usable workspace), through the IK."""
+    rng = np.random.default_rng(seed)
+    home = forward_kinematics(np.zeros(3), params)
+    pts = safe_points_in_ball(rng, home, radius_m, n, params, batch=4 * n)
+    return inverse_kinematics(pts, params)
 
 
 def safe_segments(

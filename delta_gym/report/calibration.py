@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rich.table import Table
 
-from delta_gym.device.calibration import CalibrationResult
+from delta_gym.firmware.calibration import CalibrationResult
 
 
 def calibration_table(result: CalibrationResult) -> Table:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from rich.table import Table
 
-from delta_gym.device.identification import IdentificationResult
+from delta_gym.firmware.identification import IdentificationResult
 from delta_gym.model.dynamics import PARAMETERS
 
 _LABELS = {

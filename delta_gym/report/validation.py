@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 from rich.table import Table
 
-from delta_gym.device.validation import PaperComparison, ValidationResult
+from delta_gym.checks.suite import ValidationResult
+from delta_gym.checks.validation import PaperComparison
 from delta_gym.model.kinematics import forward_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.report.style import JOINT_COLORS, use_agg

@@ -1,6 +1,6 @@
 """``delta-gym fit-law``: the structured residual law, fitted on the Mix world by Optuna.
 
-The law is ``device.dynamics_law.IdentifiedDynamicsLaw`` (the identified inertia and friction fed
+The law is ``firmware.dynamics_law.IdentifiedDynamicsLaw`` (the identified inertia and friction fed
 forward at 1 kHz) with its free parameters (``LAW_PARAMETERS``): the inertia and friction gains,
 corrections to the static compensator's lumped masses, and release detection on the virtual force
 sensor. It runs behind the contact gate and the soft boundary, on top of the analytic compensator,
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from delta_gym.device.dynamics_law import FEEDFORWARD_GAINS, IdentifiedDynamicsLaw, write_law_file
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import check_int
+from delta_gym.firmware.dynamics_law import FEEDFORWARD_GAINS, IdentifiedDynamicsLaw, write_law_file
 from delta_gym.model.dynamics import load_dynamics
 from delta_gym.progress import ProgressHook, report
 

@@ -1,0 +1,85 @@
+"""The package's shape: no import circles (counting imports inside functions), and the deprecated
+aliases of moved modules warn and resolve to their new places."""
+
+import importlib
+import sys
+import warnings
+
+import grimp
+import pytest
+
+#: old path -> new path of every module that moved (the old one is a deprecated alias).
+MOVED = {
+    "delta_gym.device.servo": "delta_gym.firmware.servo",
+    "delta_gym.device.observer": "delta_gym.firmware.observer",
+    "delta_gym.device.gate": "delta_gym.firmware.gate",
+    "delta_gym.device.safety": "delta_gym.firmware.safety",
+    "delta_gym.device.dynamics_law": "delta_gym.firmware.dynamics_law",
+    "delta_gym.device.calibration": "delta_gym.firmware.calibration",
+    "delta_gym.device.identification": "delta_gym.firmware.identification",
+    "delta_gym.device.validation": "delta_gym.checks.validation",
+    "delta_gym.device.comparison": "delta_gym.checks.comparison",
+    "delta_gym.device.mujoco_model": "delta_gym.checks.mujoco_model",
+}
+
+
+@pytest.fixture(scope="module")
+def graph() -> grimp.ImportGraph:
+    return grimp.build_graph("delta_gym")  # imports inside functions included
+
+
+def _cycle(graph: grimp.ImportGraph) -> list[str] | None:
+    """One import circle between the package's modules, or None (iterative depth-first search)."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    for root in sorted(graph.modules):
+        if root in state:
+            continue
+        path = [root]
+        todo = [iter(sorted(graph.find_modules_directly_imported_by(root)))]
+        state[root] = 1
+        while todo:
+            nxt = next(todo[-1], None)
+            if nxt is None:
+                state[path.pop()] = 2
+                todo.pop()
+            elif state.get(nxt) == 1:
+                return [*path[path.index(nxt) :], nxt]
+            elif nxt not in state:
+                state[nxt] = 1
+                path.append(nxt)
+                todo.append(iter(sorted(graph.find_modules_directly_imported_by(nxt))))
+    return None
+
+
+def test_no_import_circles(graph):
+    assert _cycle(graph) is None, " -> ".join(_cycle(graph) or [])
+
+
+def test_the_circle_search_finds_a_circle():
+    g = grimp.ImportGraph()
+    for name in ("a", "a.x", "a.y", "a.z"):
+        g.add_module(name)
+    g.add_import(importer="a.x", imported="a.y")
+    g.add_import(importer="a.y", imported="a.z")
+    assert _cycle(g) is None
+    g.add_import(importer="a.z", imported="a.x")
+    assert _cycle(g) == ["a.x", "a.y", "a.z", "a.x"]
+
+
+def test_nothing_in_the_package_imports_a_deprecated_alias(graph):
+    for old in MOVED:
+        assert graph.find_modules_that_directly_import(old) == set(), old
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_a_deprecated_alias_warns_and_resolves_to_the_new_place(old):
+    new = importlib.import_module(MOVED[old])
+    sys.modules.pop(old, None)
+    with pytest.warns(DeprecationWarning, match=MOVED[old].replace(".", r"\.")):
+        alias = importlib.import_module(old)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for name in alias.__all__:
+            getattr(alias, name)
+    public = [n for n in vars(new) if not n.startswith("_")]
+    assert all(getattr(alias, n) is getattr(new, n) for n in public if n not in vars(alias))
