@@ -25,7 +25,8 @@ MOVED = {
 
 @pytest.fixture(scope="module")
 def graph() -> grimp.ImportGraph:
-    return grimp.build_graph("delta_gym")  # imports inside functions included
+    # Imports inside functions count; those under ``if TYPE_CHECKING:`` (for annotations only) do not.
+    return grimp.build_graph("delta_gym", exclude_type_checking_imports=True)
 
 
 def _cycle(graph: grimp.ImportGraph) -> list[str] | None:
