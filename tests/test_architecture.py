@@ -1,13 +1,19 @@
-"""The package's shape: no import circles (counting imports inside functions), and the deprecated
-aliases of moved modules warn and resolve to their new places."""
+"""The package's shape: no import circles (counting imports inside functions), no module over 500
+lines (no CLI module over 300), every command's ``--help``, and the deprecated aliases of moved modules
+warn and resolve to their new places."""
 
 import importlib
+import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import grimp
 import pytest
 
+from delta_gym.cli import build_parser
+
+PACKAGE = Path(__file__).resolve().parents[1] / "delta_gym"
 #: old path -> new path of every module that moved (the old one is a deprecated alias).
 MOVED = {
     "delta_gym.device.servo": "delta_gym.firmware.servo",
@@ -20,6 +26,7 @@ MOVED = {
     "delta_gym.device.validation": "delta_gym.checks.validation",
     "delta_gym.device.comparison": "delta_gym.checks.comparison",
     "delta_gym.device.mujoco_model": "delta_gym.checks.mujoco_model",
+    "delta_gym.cli_args": "delta_gym.cli.args",
 }
 
 
@@ -70,6 +77,31 @@ def test_the_circle_search_finds_a_circle():
 def test_nothing_in_the_package_imports_a_deprecated_alias(graph):
     for old in MOVED:
         assert graph.find_modules_that_directly_import(old) == set(), old
+
+
+def _line_counts(folder: Path) -> dict[str, int]:
+    return {str(p.relative_to(PACKAGE)): len(p.read_text().splitlines()) for p in folder.rglob("*.py")}
+
+
+def test_no_module_is_over_500_lines():
+    assert {name: n for name, n in _line_counts(PACKAGE).items() if n > 500} == {}
+
+
+def test_no_cli_module_is_over_300_lines():
+    assert {name: n for name, n in _line_counts(PACKAGE / "cli").items() if n > 300} == {}
+
+
+@pytest.mark.parametrize("command", [None, *build_parser().commands])
+def test_every_commands_help_exits_0(command, capsys):
+    with pytest.raises(SystemExit) as stop:
+        build_parser().parse_args(["--help"] if command is None else [command, "--help"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.startswith("usage: delta-gym")
+
+
+def test_the_command_runs_as_a_module():
+    done = subprocess.run([sys.executable, "-m", "delta_gym.cli", "--help"], capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.startswith("usage: delta-gym")
 
 
 @pytest.mark.parametrize("old", sorted(MOVED))

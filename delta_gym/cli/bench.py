@@ -1,0 +1,196 @@
+"""The benchmarks: ``bench``, ``zwidth-scan``, ``bench-env`` and ``soak``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from delta_gym.cli.args import (
+    calibration_file,
+    env_id,
+    finite_float,
+    int_at_least,
+    nonnegative_int,
+    policy_file,
+    positive_int,
+)
+from delta_gym.cli.common import (
+    add_out,
+    add_params,
+    check_outputs,
+    params_of,
+    write_json,
+)
+from delta_gym.errors import DeltaInputError
+
+# --- bench ---------------------------------------------------------------------------------------
+
+
+def _add_jobs(p: argparse.ArgumentParser) -> None:
+    from delta_gym.bench.parallel import default_jobs
+
+    p.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=default_jobs(),
+        help="worker processes (default: every core, here %(default)s); the results are the same for any count",
+    )
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """The compensation-quality benchmark over every controller."""
+    out = check_outputs(args)
+    from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
+    from delta_gym.report.benchmark import benchmark_tables, write_benchmark
+    from delta_gym.report.console import console, rich_progress
+
+    cfg = BenchConfig.quick() if args.quick else BenchConfig(episodes=args.episodes)
+    with rich_progress(not args.no_progress) as progress:
+        results = run_compensation_benchmark(
+            cfg,
+            policy=args.policy,
+            calibration=args.calibration,
+            progress=progress,
+            params=params_of(args) if args.params else None,
+            policy_only=args.policy_only,
+            jobs=args.jobs,
+        )
+    con = console(width=None if sys.stdout.isatty() else 100)
+    for table in benchmark_tables(results, cfg):
+        con.print(table)
+    write_benchmark(results, cfg, out)
+    print(f"wrote {out}/benchmark.json, benchmark.csv, benchmark.md, benchmark_bars.png, benchmark_timeseries.png")
+    return 0
+
+
+def add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="compensation-quality benchmark: none, analytic, calibrated, exact, residual")
+    add_out(p)
+    p.add_argument(
+        "--policy",
+        type=policy_file,
+        default=None,
+        help="residual policy: a zip or a run folder of delta-gym train or rl_zoo3.train (default: the shipped ones)",
+    )
+    p.add_argument(
+        "--calibration", type=calibration_file, default=None, help="calibration JSON (default: the shipped one)"
+    )
+    p.add_argument("--episodes", type=positive_int, default=4, help="held-out episodes per speed class")
+    p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
+    p.add_argument("--policy-only", action="store_true", help="score only the residual policies, no baselines")
+    _add_jobs(p)
+    p.add_argument("--no-progress", action="store_true")
+    add_params(p)
+    p.set_defaults(func=cmd_bench)
+
+
+# --- zwidth-scan ----------------------------------------------------------------------------------
+
+
+def cmd_zwidth_scan(args: argparse.Namespace) -> int:
+    """The buzz of a tapped wall over a grid of stiffnesses: what the Z-width bisection steps through."""
+    out = check_outputs(args)
+    import numpy as np
+
+    from delta_gym.bench.compensation import buzz_scans
+    from delta_gym.bench.zwidth import ZWidthConfig
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.zwidth import buzz_scan_png, buzz_scan_table
+
+    if not args.k_max > args.k_min > 0:
+        raise DeltaInputError(f"need 0 < --k-min < --k-max, got {args.k_min} and {args.k_max}")
+    base = ZWidthConfig()
+    cfg = ZWidthConfig(
+        dampings_nspm=tuple(args.dampings),
+        hold_s=base.hold_s if args.hold_s is None else args.hold_s,
+        episode_s=base.episode_s if args.episode_s is None else args.episode_s,
+    )
+    ks = [float(k) for k in np.geomspace(args.k_min, args.k_max, args.points).round(0)]
+    with rich_progress(not args.no_progress) as progress:
+        scans = buzz_scans(args.controllers, ks, cfg, jobs=args.jobs, progress=progress)
+    console().print(buzz_scan_table(scans, ks, cfg.buzz_limit_n))
+    png = buzz_scan_png(scans, ks, cfg.buzz_limit_n, out / "zwidth_scan.png")
+    data = {"config": {"hold_s": cfg.hold_s, "episode_s": cfg.episode_s}, "stiffnesses_npm": ks, "buzz_n": scans}
+    (out / "zwidth_scan.json").write_text(json.dumps(data, indent=2, default=str) + "\n")
+    print(f"wrote {png} and {out / 'zwidth_scan.json'}")
+    return 0
+
+
+def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("zwidth-scan", help="buzz of a tapped wall over a grid of stiffnesses (what Z-width bisects)")
+    add_out(p)
+    p.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["analytic", "calibrated", "exact-statics"],
+        help="benchmark controller names (default: analytic calibrated exact-statics)",
+    )
+    p.add_argument("--k-min", type=finite_float, default=15_000.0, help="smallest stiffness (N/m)")
+    p.add_argument("--k-max", type=finite_float, default=60_000.0, help="largest stiffness (N/m)")
+    p.add_argument("--points", type=int_at_least(2), default=10, help="stiffnesses, log-spaced")
+    p.add_argument("--dampings", type=finite_float, nargs="+", default=[0.0, 5.0], help="wall dampings (N s/m)")
+    p.add_argument("--hold-s", type=finite_float, default=None, help="tap hold time (default: the benchmark's)")
+    p.add_argument("--episode-s", type=finite_float, default=None, help="tapping episode (default: the benchmark's)")
+    _add_jobs(p)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_zwidth_scan)
+
+
+# --- bench-env -----------------------------------------------------------------------------------
+
+
+def cmd_bench_env(args: argparse.Namespace) -> int:
+    """Control steps per second of each env and its overhead against the bare simulation."""
+    check_outputs(args, out_dir=False)
+    from delta_gym.bench.env_speed import run_env_benchmark
+    from delta_gym.report.console import console
+    from delta_gym.report.speed import env_speed_table
+
+    result = run_env_benchmark(steps=args.steps, repeats=args.repeats, params=params_of(args) if args.params else None)
+    con = console()
+    con.print(env_speed_table(result))
+    write_json(result, args.json, con)
+    return 0
+
+
+def add_bench_env(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench-env", help="benchmark the Gymnasium envs (steps/s, overhead over the simulation)")
+    p.add_argument("--steps", type=positive_int, default=400, help="control steps per repeat")
+    p.add_argument("--repeats", type=positive_int, default=5, help="repeats of every loop (interleaved)")
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON")
+    add_params(p)
+    p.set_defaults(func=cmd_bench_env)
+
+
+# --- soak ----------------------------------------------------------------------------------------
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    """A long run with random residual actions: RSS over time, closure error, terminations, exceptions."""
+    out = check_outputs(args)
+    from delta_gym.bench.soak import run_soak
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.soak import soak_table, write_soak
+
+    with rich_progress(not args.no_progress) as progress:
+        result = run_soak(args.steps, args.env, args.seed, args.samples, progress=progress)
+    con = console(stderr=args.json == "-")  # ``--json -`` keeps stdout for the JSON
+    con.print(soak_table(result))
+    for path in write_soak(result, out, plot=not args.no_plot):
+        con.print(f"wrote {path}")
+    write_json(result.as_json(), args.json, con)
+    return 1 if result.exceptions else 0
+
+
+def add_soak(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("soak", help="soak test: many physics steps with random actions (memory, closure, failures)")
+    add_out(p)
+    p.add_argument("--steps", type=positive_int, default=1_000_000, help="physics steps (default 1,000,000)")
+    p.add_argument("--env", type=env_id, default="DeltaHaptic-v0", help="a delta_gym env id")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the actions and episodes")
+    p.add_argument("--samples", type=int_at_least(2), default=200, help="RSS samples over the run")
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the results as JSON ('-' = stdout)")
+    p.add_argument("--no-plot", action="store_true", help="skip the RSS figure")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=cmd_soak)

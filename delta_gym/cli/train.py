@@ -1,0 +1,193 @@
+"""Learning: ``train``, ``hyperparams``, ``sweep`` and ``fit-law``."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+from delta_gym.cli.args import (
+    check_output_file,
+    int_at_least,
+)
+from delta_gym.cli.common import (
+    DEFAULT_OUT_ROOT,
+    add_params,
+)
+from delta_gym.errors import DeltaInputError
+from delta_gym.training.hyperparams_file import ALGORITHMS
+
+# --- train ---------------------------------------------------------------------------------------
+
+
+def _yaml_overrides(items: Sequence[str]) -> dict:
+    """``KEY=VALUE`` pairs with YAML values (``--set``)."""
+    import yaml
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise DeltaInputError(f"--set expects KEY=VALUE, got {item!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train a residual policy with stable-baselines3 from a zoo-format hyperparameter file."""
+    from delta_gym.training.train import train
+
+    overrides = _yaml_overrides(args.set)
+    if args.params:  # a path: JSON-ready in the metadata, read by every env (also subprocess workers)
+        overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "params": str(Path(args.params).resolve())}
+    out = train(
+        args.env,
+        args.algo,
+        args.timesteps,
+        args.seed,
+        args.out,
+        args.n_envs,
+        args.eval_freq,
+        args.eval_episodes,
+        args.checkpoint_freq,
+        not args.no_progress,
+        overrides,
+        args.hyperparams,
+    )
+    print(f"saved to {out} (policy.zip, policy.json, vecnormalize.pkl, best_model.zip; TensorBoard: {out / 'tb'})")
+    return 0
+
+
+def add_train(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a residual policy (SAC/TD3, zoo-format hyperparameters; [train] extra)")
+    p.add_argument("--env", default="DeltaHaptic-v0", help="registered id (with or without the delta_gym: prefix)")
+    p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
+    p.add_argument("--timesteps", type=int, default=None, help="override n_timesteps of the hyperparameters")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=None, help="override n_envs (>1: subprocess workers)")
+    p.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_seed<seed>)")
+    p.add_argument("--hyperparams", default=None, metavar="YML", help="zoo-format file (default: the shipped one)")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="steps between held-out evaluations")
+    p.add_argument("--eval-episodes", type=int, default=4)
+    p.add_argument("--checkpoint-freq", type=int, default=50_000)
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    add_params(p)
+    p.set_defaults(func=cmd_train)
+
+
+# --- hyperparams ---------------------------------------------------------------------------------
+
+
+def cmd_hyperparams(args: argparse.Namespace) -> int:
+    """Print the shipped zoo-format hyperparameter file (or its path, for ``rl_zoo3 ... -conf``)."""
+    from delta_gym.training.hyperparams_file import hyperparams_path
+
+    path = hyperparams_path(args.algo)
+    print(path if args.path else path.read_text(), end="\n" if args.path else "")
+    return 0
+
+
+def add_hyperparams(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hyperparams", help="the shipped rl-zoo3-format hyperparameters (--path: the file's path)")
+    p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
+    p.add_argument("--path", action="store_true", help="print the file's path instead of its contents")
+    p.set_defaults(func=cmd_hyperparams)
+
+
+# --- sweep ---------------------------------------------------------------------------------------
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """One Optuna worker: run trials of a study in a shared storage (SQLite or PostgreSQL)."""
+    import optuna
+
+    from delta_gym.training.sweep import SweepConfig, best_policy_path, run_sweep
+
+    env_kwargs = _yaml_overrides(args.env_kwargs)
+    if args.params:
+        env_kwargs["params"] = str(Path(args.params).resolve())
+    cfg = SweepConfig(
+        env_id=args.env.removeprefix("delta_gym:"),
+        algo=args.algo,
+        timesteps=args.timesteps,
+        n_evaluations=args.n_evaluations,
+        eval_episodes=args.eval_episodes,
+        seed_base=args.seed,
+        out=Path(args.out),
+        env_kwargs=env_kwargs or None,
+        overrides=_yaml_overrides(args.set) or None,
+    )
+
+    def report_trial(study, trial) -> None:  # one line per finished trial of this worker
+        value = "" if trial.value is None else f", value {trial.value:.3f}"
+        seconds = trial.duration.total_seconds() if trial.duration else float("nan")
+        steps = len(trial.intermediate_values)
+        print(
+            f"trial {trial.number}: {trial.state.name.lower()}{value}, {steps} evaluations, {seconds:.1f} s", flush=True
+        )
+
+    study = run_sweep(
+        args.study, args.storage, args.n_trials, cfg, args.pruner, args.total_trials, callbacks=[report_trial]
+    )
+    states = [t.state for t in study.trials]
+    done = sum(s == optuna.trial.TrialState.COMPLETE for s in states)
+    pruned = sum(s == optuna.trial.TrialState.PRUNED for s in states)
+    print(f"study {study.study_name}: {len(states)} trials ({done} complete, {pruned} pruned)")
+    if done:
+        best = study.best_trial
+        print(f"best trial {best.number}: value {best.value:.3f}, params {best.params}")
+        print(f"best policy: {best_policy_path(study)}")
+    return 0
+
+
+def add_sweep(sub: argparse._SubParsersAction) -> None:
+    from delta_gym.training.sweep import DEFAULT_STORAGE, PRUNERS
+
+    p = sub.add_parser("sweep", help="Optuna sweep worker (SQLite or a shared PostgreSQL URL; [sweep] extra)")
+    p.add_argument("--study", default="delta_gym", help="study name (workers of one sweep share it)")
+    p.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna storage URL (default {DEFAULT_STORAGE})")
+    p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
+    p.add_argument("--total-trials", type=int, default=None, help="stop all workers at this many finished trials")
+    p.add_argument("--env", default="DeltaHaptic-v0")
+    p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
+    p.add_argument("--timesteps", type=int, default=20_000, help="env steps per trial")
+    p.add_argument("--n-evaluations", type=int, default=4, help="intermediate evaluations per trial (pruning)")
+    p.add_argument("--eval-episodes", type=int, default=2)
+    p.add_argument("--pruner", default="median", choices=PRUNERS)
+    p.add_argument("--seed", type=int, default=0, help="trial n trains with seed SEED + n")
+    p.add_argument("--out", default="runs/sweeps", help="folder of the trials' policies (<out>/<study>/trial_<n>/)")
+    p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env arguments (YAML values)")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
+    add_params(p)
+    p.set_defaults(func=cmd_sweep)
+
+
+# --- fit-law -------------------------------------------------------------------------------------
+
+
+def cmd_fit_law(args: argparse.Namespace) -> int:
+    """Fit the structured residual law's parameters on Mix training episodes (Optuna TPE)."""
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.fit_law import fit_history_png, fitted_law_table
+    from delta_gym.training.fit_law import fit_law
+
+    out = check_output_file(args.out or DEFAULT_OUT_ROOT / "fit-law" / "fitted_law.json", "--out")
+    with rich_progress(not args.no_progress) as progress:
+        result = fit_law(trials=args.trials, episodes=args.episodes, seed=args.seed, progress=progress)
+    path = result.write(out)
+    png = fit_history_png(result, out.with_name("fit_history.png"))
+    con = console()
+    con.print(fitted_law_table(result))
+    con.print(f"wrote {path} and {png} (ship it as delta_gym/data/fitted_law.json: residual_law='fitted')")
+    return 0
+
+
+def add_fit_law(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fit-law", help="fit the structured residual law on Mix training episodes (Optuna)")
+    p.add_argument("--out", metavar="FILE", default=None, help="law JSON (default out/fit-law/fitted_law.json)")
+    p.add_argument("--trials", type=int_at_least(1), default=80)
+    p.add_argument("--episodes", type=int_at_least(1), default=24, help="Mix training episodes per trial")
+    p.add_argument("--seed", type=int, default=0, help="seed of the TPE sampler")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_fit_law)
