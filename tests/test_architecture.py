@@ -32,8 +32,8 @@ MOVED = {
 
 @pytest.fixture(scope="module")
 def graph() -> grimp.ImportGraph:
-    # Imports inside functions count; those under ``if TYPE_CHECKING:`` (for annotations only) do not.
-    return grimp.build_graph("delta_gym", exclude_type_checking_imports=True)
+    # Imports inside functions count, and so do those under ``if TYPE_CHECKING:``.
+    return grimp.build_graph("delta_gym")
 
 
 def _cycle(graph: grimp.ImportGraph) -> list[str] | None:
