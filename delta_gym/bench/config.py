@@ -21,12 +21,18 @@ class BenchConfig:
     seed_base: int = BENCH_SEED_BASE
     zwidth: ZWidthConfig | None = field(default_factory=ZWidthConfig)  # None: skip the Z-width search
     extended: bool = True  # flicks, long reaches, the other walls and let-go drift
-    letgo_episodes: int | None = None  # None: ``episodes``
+    letgo_episodes: int | None = 16  # None: ``episodes``; a release is chaotic, so more than the others
 
     @classmethod
     def quick(cls) -> BenchConfig:
         return cls(
-            episodes=1, wall_episodes=1, grid_per_axis=2, drift_points=2, episode_s=1.0, zwidth=ZWidthConfig.quick()
+            episodes=1,
+            wall_episodes=1,
+            grid_per_axis=2,
+            drift_points=2,
+            episode_s=1.0,
+            zwidth=ZWidthConfig.quick(),
+            letgo_episodes=None,
         )
 
     @property
