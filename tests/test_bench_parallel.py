@@ -82,3 +82,17 @@ def test_the_fitted_mass_from_sums_matches_the_direct_fit():
     A, F = a.reshape(-1, 3), f.reshape(-1, 3)
     ac, fc = (A - A.mean(0)).ravel(), (F - F.mean(0)).ravel()
     assert mass == pytest.approx(-(ac @ fc) / (ac @ ac), rel=1e-12)
+
+
+def test_bench_compare_lists_what_moved(tmp_path, capsys):
+    from delta_gym.cli import main
+
+    row = {"controller": "c", "x_n": 1.0, "y_n": 2.0, "ci95": {"x_n": [0.9, 1.1], "y_n": [2.0, 2.0]}}
+    moved = {**row, "x_n": 1.05}
+    (tmp_path / "a.json").write_text(json.dumps({"results": [row]}))
+    (tmp_path / "b.json").write_text(json.dumps({"results": [moved]}))
+    assert main(["bench-compare", str(tmp_path / "a.json"), str(tmp_path / "b.json")]) == 0
+    out = capsys.readouterr().out
+    assert "1 metrics differ, 1 are identical" in out and "x_n" in out and "4.8e-02" in out
+    (tmp_path / "c.json").write_text("{ not json")
+    assert main(["bench-compare", str(tmp_path / "a.json"), str(tmp_path / "c.json")]) == 2

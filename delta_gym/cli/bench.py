@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from delta_gym.cli.args import (
     calibration_file,
@@ -83,6 +84,32 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true")
     add_params(p)
     p.set_defaults(func=cmd_bench)
+
+
+def cmd_bench_compare(args: argparse.Namespace) -> int:
+    """Two benchmark runs metric by metric: how far two machines or two numerics apart are."""
+    from delta_gym.report.benchmark import compare_benchmarks, comparison_table
+    from delta_gym.report.console import console
+
+    runs = []
+    for path in args.runs:
+        file = path / "benchmark.json" if path.is_dir() else path
+        try:
+            runs.append(json.loads(file.read_text())["results"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise DeltaInputError(f"not a benchmark.json of delta-gym bench: {file} ({exc})") from None
+    try:
+        rows, same = compare_benchmarks(*runs)
+    except ValueError as exc:
+        raise DeltaInputError(f"{args.runs[0]} and {args.runs[1]} score {exc}") from None
+    console(width=None if sys.stdout.isatty() else 140).print(comparison_table(rows, same, ("A", "B")))
+    return 0
+
+
+def add_bench_compare(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench-compare", help="two benchmark.json files metric by metric (two machines or numerics)")
+    p.add_argument("runs", nargs=2, type=Path, metavar="RUN", help="benchmark.json, or the folder holding it (A, B)")
+    p.set_defaults(func=cmd_bench_compare)
 
 
 # --- zwidth-scan ----------------------------------------------------------------------------------

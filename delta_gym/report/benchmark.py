@@ -265,3 +265,37 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "benchmark_timeseries.png", dpi=100)
     plt.close(fig)
+
+
+#: (controller, metric, value in A, value in B, relative difference, A inside B's 95 % interval)
+Difference = tuple[str, str, float, float, float, bool]
+
+
+def compare_benchmarks(a: list[dict], b: list[dict]) -> tuple[list[Difference], int]:
+    """Every metric of two benchmark runs of the same controllers (two machines, two numerics):
+    ``(controller, metric, a, b, relative difference, inside b's 95 % interval)`` for those that
+    differ, and the number that are identical."""
+    rows, same = [], 0
+    for ra, rb in zip(a, b, strict=True):
+        if ra["controller"] != rb["controller"]:
+            raise ValueError(f"different controllers: {ra['controller']!r} and {rb['controller']!r}")
+        for key, ci in rb.get("ci95", {}).items():
+            va, vb = float(ra[key]), float(rb[key])
+            if va == vb or (np.isnan(va) and np.isnan(vb)):
+                same += 1
+                continue
+            rel = abs(va - vb) / max(abs(va), abs(vb)) if np.isfinite(va) and np.isfinite(vb) else float("inf")
+            rows.append((ra["controller"], key, va, vb, rel, bool(ci[0] <= va <= ci[1])))
+    return rows, same
+
+
+def comparison_table(rows: list[Difference], same: int, labels: tuple[str, str]) -> Table:
+    """``compare_benchmarks``' differences as a table, the largest relative difference first."""
+    table = Table(title=f"{len(rows)} metrics differ, {same} are identical ({labels[0]} against {labels[1]})")
+    for name, justify in (("controller", "left"), ("metric", "left"), (labels[0], "right"), (labels[1], "right")):
+        table.add_column(name, justify=justify, no_wrap=True)
+    table.add_column("rel. diff.", justify="right")
+    table.add_column(f"in {labels[1]}'s 95 % CI", justify="center")
+    for ctrl, key, va, vb, rel, inside in sorted(rows, key=lambda r: -r[4]):
+        table.add_row(ctrl, key, f"{va:.4g}", f"{vb:.4g}", f"{rel:.1e}", "yes" if inside else "no")
+    return table
