@@ -47,7 +47,8 @@ def _deprecated_modules() -> list[str]:
     found = []
     for path in (ROOT / "delta_gym").rglob("*.py"):
         text = path.read_text(encoding="utf-8")
-        if re.search(r"warnings\.warn\([^)]*DeprecationWarning", text, flags=re.S):
+        shim = re.search(r"^__getattr__, __dir__, __all__ = deprecation\.moved\(", text, flags=re.M)
+        if shim or re.search(r"warnings\.warn\([^)]*DeprecationWarning", text, flags=re.S):
             parts = path.relative_to(ROOT).with_suffix("").parts
             found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
     return sorted(found)

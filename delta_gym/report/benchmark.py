@@ -70,6 +70,8 @@ def controller_colors(names: list[str]) -> dict[str, str]:
 
 
 def _fmt(key: str, value: float) -> str:
+    if value == np.inf:  # a mean over episodes one of which failed
+        return "failed"
     if not np.isfinite(value):
         return "n/a"
     return f"{value:.1f}" if key in ("torque_error_mean_mnm", "drift_mmps") and value >= 10 else f"{value:.3f}"
@@ -150,14 +152,14 @@ def _cell(key: str, value: float, ci: list[float] | None, zwidth: bool) -> str:
 
 
 def benchmark_markdown(results: list[dict], cfg: BenchConfig) -> str:
-    """Every column as Markdown tables, each value with its 95 % interval in brackets ("value
+    """Every column as Markdown tables, each value with its 95 % interval ("value
     (lo-hi)"; Z-width: the bisection's bracket), in the groups of the terminal tables."""
     extra, zcols = extended_columns(results), zwidth_columns(results)
     labels = dict(BENCHMARK_COLUMNS + extra + zcols)
     groups = [*TABLE_GROUPS, ("extended world", [k for k, _ in extra]), ("Z-width", [k for k, _ in zcols])]
     lines = [
         f"Held-out seeds from {cfg.seed_base:,}; {cfg.episodes} episodes per speed class, {cfg.wall_episodes} per "
-        f"wall, {cfg.letgo_count} let-go episodes. In brackets: 95 % bootstrap intervals over the episodes "
+        f"wall, {cfg.letgo_count} let-go episodes. In parentheses: 95 % bootstrap intervals over the episodes "
         "(static rows: over the grid points); Z-width: the bisection's bracket.",
     ]
     for title, keys in groups:
