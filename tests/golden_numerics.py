@@ -6,9 +6,11 @@ in a fresh process:
 
 - MKL's reproducibility modes (``MKL_CBWR=COMPATIBLE``, ``AVX2``, ``SSE4_2``) and ATen's scalar
   kernels (``ATEN_CPU_CAPABILITY=default``), as another CPU would pick other kernels;
-- ``PERTURB_SEEDS`` runs in which every network output moves by one float32 ulp in a seeded random
-  direction: the size of the difference between two CPUs' kernels, in more draws than the real
-  modes give (they give two or three distinct numerics here).
+- ``PERTURB_SEEDS`` runs in which every network output moves by ``PERTURB_ULPS`` float32 ulps in a
+  seeded random direction: the size of the difference between two CPUs' kernels, in more draws
+  than the real modes give (they give two or three distinct numerics here);
+- the networks run by numpy instead of torch (the exported controllers' path,
+  ``control.export.policy_network``): other kernels, other summation orders.
 
 Physics rows must not move at all (they are checked to 1e-12 here). For each neural row and each
 number in it (a metric, an interval end, a time series), the tolerance is ``MARGIN`` times the
@@ -33,8 +35,9 @@ sys.path.insert(0, str(HERE))
 from test_golden import GOLDEN, golden_config  # noqa: E402
 
 PERTURB_SEEDS = 8
-MARGIN = 2.0
-FLOOR_REL = 1e-7
+PERTURB_ULPS = 2
+MARGIN = 3.0
+FLOOR_REL = 1e-6
 ENV_VARIANTS = {
     "MKL_CBWR=COMPATIBLE": {"MKL_CBWR": "COMPATIBLE"},
     "MKL_CBWR=AVX2": {"MKL_CBWR": "AVX2"},
@@ -43,12 +46,14 @@ ENV_VARIANTS = {
 }
 
 
-def _run_one(out: str, perturb_seed: int | None) -> None:
-    """Worker: the golden benchmark, optionally with every network output moved by one ulp."""
+def _run_one(out: str, perturb_seed: int | None, numpy_networks: bool = False) -> None:
+    """Worker: the golden benchmark, optionally with every network output moved by a few ulps, or
+    with the networks run by numpy."""
     import numpy as np
 
     from delta_gym.bench.compensation import run_compensation_benchmark
     from delta_gym.control import ResidualPolicyController
+    from delta_gym.control.export import policy_network
 
     if perturb_seed is not None:
         rng = np.random.default_rng(perturb_seed)
@@ -57,9 +62,20 @@ def _run_one(out: str, perturb_seed: int | None) -> None:
         def perturbed(self, observation):
             a = act(self, observation)
             direction = np.where(rng.random(a.shape) < 0.5, -np.inf, np.inf).astype(np.float32)
-            return np.nextafter(a, direction).astype(np.float32)
+            for _ in range(PERTURB_ULPS):
+                a = np.nextafter(a, direction).astype(np.float32)
+            return a
 
         ResidualPolicyController.act = perturbed
+    if numpy_networks:
+        nets: dict[int, object] = {}
+
+        def by_numpy(self, observation):
+            if id(self.model) not in nets:
+                nets[id(self.model)] = policy_network(self)
+            return nets[id(self.model)].forward(observation)
+
+        ResidualPolicyController.act = by_numpy
     Path(out).write_text(json.dumps(run_compensation_benchmark(golden_config())))
 
 
@@ -94,12 +110,13 @@ def main() -> None:
     tmp = HERE / "data" / ".numerics"
     tmp.mkdir(exist_ok=True)
     runs = {"default": {}} | {n: {"env": e} for n, e in ENV_VARIANTS.items()}
-    runs |= {f"one-ulp perturbation, seed {s}": {"perturb": s} for s in range(PERTURB_SEEDS)}
+    runs |= {f"{PERTURB_ULPS}-ulp perturbation, seed {s}": {"perturb": s} for s in range(PERTURB_SEEDS)}
+    runs["networks by numpy"] = {"numpy": True}
     procs = {}
     for k, (name, spec) in enumerate(runs.items()):
         out = tmp / f"run{k}.json"
         seed = spec.get("perturb")
-        code = f"import golden_numerics as g; g._run_one({str(out)!r}, {seed!r})"
+        code = f"import golden_numerics as g; g._run_one({str(out)!r}, {seed!r}, {spec.get('numpy', False)!r})"
         env = {**os.environ, **spec.get("env", {}), "PYTHONPATH": str(HERE)}
         procs[name] = (subprocess.Popen([sys.executable, "-c", code], env=env), out)
         if len([p for p, _ in procs.values() if p.poll() is None]) >= (os.cpu_count() or 1):

@@ -49,7 +49,9 @@ from delta_gym.bench.sections import (  # noqa: F401  (the benchmark's public na
 from delta_gym.bench.zwidth import ZWidthConfig, tapped_wall_buzz_n
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController
+from delta_gym.control.exported import ExportedController
 from delta_gym.errors import DeltaInputError, check_positive
+from delta_gym.firmware.controller_file import is_controller_folder
 from delta_gym.model.params import DeltaParams
 from delta_gym.progress import ProgressHook
 
@@ -160,6 +162,9 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
         ctrls.append(IdentifiedDynamicsController("calibrated", contact_gate=True))
         ctrls.append(FittedLawController())
     for path in [Path(policy)] if policy else shipped_policies():
+        if is_controller_folder(path):  # an exported controller: numpy only
+            ctrls.append(ExportedController.load(path))
+            continue
         try:
             ctrls.append(ResidualPolicyController.load(path))
             if not policy and path.stem in GATED_POLICIES:

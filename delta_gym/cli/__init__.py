@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 from delta_gym.cli.args import Parser, one_line, print_error
 from delta_gym.cli.bench import add_bench, add_bench_compare, add_bench_env, add_soak, add_zwidth_scan
 from delta_gym.cli.device import add_bench_sim, add_calibrate, add_identify, add_validate
+from delta_gym.cli.export import add_export
 from delta_gym.cli.model import add_bench_model, add_paper, add_urdf, add_workspace
 from delta_gym.cli.record import add_curves, add_record
 from delta_gym.cli.train import add_fit_law, add_hyperparams, add_sweep, add_train
@@ -30,6 +31,7 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
     add_bench_compare,
     add_zwidth_scan,
+    add_export,
     add_curves,
     add_train,
     add_sweep,

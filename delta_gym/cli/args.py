@@ -82,17 +82,17 @@ def calibration_file(text: str) -> str:
 
 
 def policy_file(text: str) -> str:
-    """An argparse type: an existing policy zip (``run/policy`` finds ``run/policy.zip`` too), or a run
-    folder of ``delta-gym train`` or ``rl_zoo3.train`` that holds one."""
+    """An argparse type: an existing policy zip (``run/policy`` finds ``run/policy.zip`` too), a run
+    folder of ``delta-gym train`` or ``rl_zoo3.train`` that holds one, or an exported controller folder."""
     path = Path(text)
     if path.is_file():
         return text
     if path.suffix != ".zip" and path.with_name(path.name + ".zip").is_file():
         return str(path.with_name(path.name + ".zip"))
     if path.is_dir():
-        if any(path.glob("*.zip")):
+        if any(path.glob("*.zip")) or (path / "controller.json").is_file():
             return text
-        raise argparse.ArgumentTypeError(f"{text!r} is a directory without a policy .zip file")
+        raise argparse.ArgumentTypeError(f"{text!r} is a directory without a policy .zip file or controller.json")
     raise argparse.ArgumentTypeError(f"policy file {text!r} does not exist")
 
 

@@ -5,3 +5,7 @@ The servo loop (``servo``), its virtual force sensor (``observer``), gates (``ga
 procedures. It talks to a device only through ``protocol.DeviceProtocol`` (``BenchDevice`` for the
 procedures): the simulated device of ``delta_gym.device`` is one, a real device's driver another.
 Imports neither PyBullet nor ``delta_gym.device``, and knows nothing of Gymnasium or learning."""
+
+from delta_gym.firmware.controller_file import FirmwareController, load_controller
+
+__all__ = ["FirmwareController", "load_controller"]
