@@ -125,7 +125,7 @@ def test_the_benchmark_scores_an_exported_controller_as_the_original(exported, n
 
 def test_bench_policy_takes_an_exported_folder(exported):
     folder = exported["analytic+SAC residual (force sensor, gated)"][1]
-    (ctrl,) = default_controllers(folder)
+    (ctrl,) = default_controllers(folder, policy_only=True)
     assert isinstance(ctrl, ExportedController) and ctrl.name.endswith("(exported, numpy)")
     env = DeltaHapticEnv(**controller_env_kwargs(ctrl))
     r = run_episode(env, ctrl, seed=1, steps=5)

@@ -8,7 +8,7 @@ absolute near zero) on every machine. Rows with one (``neural_network``) run flo
 torch, whose kernels differ between CPUs in the last bits, and a closed-loop episode amplifies that:
 each of their numbers has the tolerance in the file's ``neural_tolerance``, measured by
 ``python tests/golden_numerics.py`` over the numerics listed in ``numerics`` (MKL's and ATen's
-modes, and one-ulp perturbations of every network output). That command also rewrites the golden
+modes, 2-ulp perturbations of every network output, the networks run by numpy). That command also rewrites the golden
 values; a change that moves them on purpose regenerates the file in the same commit and says why.
 CI runs this test twice: as it is, and under ``MKL_CBWR=COMPATIBLE``, another numerics.
 
