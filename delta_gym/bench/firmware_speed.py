@@ -68,11 +68,14 @@ class MlpStandIn:
     """A numpy MLP of the shipped policies' size (hidden [256, 256], ReLU, tanh out) with random
     weights: ``act(observation) -> residual torque (3,) N m`` (tanh times ``residual_limit_nm``)."""
 
-    def __init__(self, obs_size: int, hidden: Sequence[int] = (256, 256), residual_limit_nm: float = 0.5, seed: int = 0):
+    def __init__(
+        self, obs_size: int, hidden: Sequence[int] = (256, 256), residual_limit_nm: float = 0.5, seed: int = 0
+    ):
         rng = np.random.default_rng(seed)
         sizes = [int(obs_size), *map(int, hidden), 3]
         self.weights = [
-            (rng.standard_normal((a, b)) / math.sqrt(a)).astype(np.float32) for a, b in zip(sizes, sizes[1:], strict=False)
+            (rng.standard_normal((a, b)) / math.sqrt(a)).astype(np.float32)
+            for a, b in zip(sizes, sizes[1:], strict=False)
         ]
         self.biases = [np.zeros(b, dtype=np.float32) for b in sizes[1:]]
         self.residual_limit_nm = float(residual_limit_nm)
@@ -235,7 +238,9 @@ def run_firmware_bench(
     """Time the servo tick alone and with each controller (name, object with ``reset``/``act``);
     ``stand_in`` adds ``MlpStandIn``."""
     loop, layout, limit = build_replay_servo(record_ticks)
-    cases = [summarise("servo tick (fitted law, observer, gates, soft boundary)", time_ticks(loop, ticks, progress=progress))]
+    cases = [
+        summarise("servo tick (fitted law, observer, gates, soft boundary)", time_ticks(loop, ticks, progress=progress))
+    ]
     ctrls = list(controllers)
     if stand_in:
         ctrls.append(("numpy MLP stand-in [256, 256]", MlpStandIn(layout.size, residual_limit_nm=limit)))

@@ -149,9 +149,7 @@ def run_realtime(
         if on_ready is not None:
             on_ready(proc)
         ticks = max(1, int(round(seconds / device.dt_s)))
-        run = run_paced(
-            servo.tick, ticks, device.dt_s, miss_streak, latency=lambda: device.latency_ns, on_tick=on_tick
-        )
+        run = run_paced(servo.tick, ticks, device.dt_s, miss_streak, latency=lambda: device.latency_ns, on_tick=on_tick)
     except LinkLost as exc:
         raise DeltaInputError(f"could not talk to the device process: {exc}") from exc
     finally:

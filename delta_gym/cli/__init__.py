@@ -2,8 +2,8 @@
 
 The groups: ``model`` (workspace, paper, bench-model, urdf), ``device`` (validate, bench-sim,
 calibrate, identify), ``bench`` (bench, zwidth-scan, bench-env, soak), ``train`` (train,
-hyperparams, sweep, fit-law) and ``record`` (curves, record); ``args`` checks arguments and
-``common`` holds what the commands share. To add a subcommand, write ``def cmd_name(args) -> int``
+hyperparams, sweep, fit-law), ``record`` (curves, record) and ``firmware`` (bench-firmware,
+realtime); ``args`` checks arguments and ``common`` holds what the commands share. To add a subcommand, write ``def cmd_name(args) -> int``
 in its group (import heavy modules inside it, so that ``delta-gym --help`` stays fast), and a
 ``def add_name(subparsers)`` that builds its parser and calls ``set_defaults(func=cmd_name)``; then
 list the adder in ``SUBCOMMANDS``. Commands compute through the lower layers and print, plot and
@@ -19,6 +19,7 @@ from delta_gym.cli.args import Parser, one_line, print_error
 from delta_gym.cli.bench import add_bench, add_bench_compare, add_bench_env, add_soak, add_zwidth_scan
 from delta_gym.cli.device import add_bench_sim, add_calibrate, add_identify, add_validate
 from delta_gym.cli.export import add_export
+from delta_gym.cli.firmware import add_bench_firmware, add_realtime
 from delta_gym.cli.model import add_bench_model, add_paper, add_urdf, add_workspace
 from delta_gym.cli.record import add_curves, add_record
 from delta_gym.cli.train import add_fit_law, add_hyperparams, add_sweep, add_train
@@ -48,6 +49,8 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench_env,
     add_record,
     add_soak,
+    add_bench_firmware,
+    add_realtime,
 ]
 
 
