@@ -3,10 +3,10 @@
 The groups: ``model`` (workspace, paper, bench-model, urdf), ``device`` (validate, bench-sim,
 calibrate, identify), ``bench`` (bench, zwidth-scan, bench-env, soak), ``train`` (train,
 hyperparams, sweep, fit-law), ``record`` (curves, record) and ``firmware`` (bench-firmware,
-realtime); ``args`` checks arguments and ``common`` holds what the commands share. To add a subcommand, write ``def cmd_name(args) -> int``
-in its group (import heavy modules inside it, so that ``delta-gym --help`` stays fast), and a
-``def add_name(subparsers)`` that builds its parser and calls ``set_defaults(func=cmd_name)``; then
-list the adder in ``SUBCOMMANDS``. Commands compute through the lower layers and print, plot and
+realtime); ``args`` checks arguments and ``common`` holds what the commands share. To add a
+subcommand, write ``def cmd_name(args) -> int`` in its group (import heavy modules inside it, so
+that ``delta-gym --help`` stays fast), and a ``def add_name(subparsers)`` that builds its parser and
+calls ``set_defaults(func=cmd_name)``; then list the adder in ``SUBCOMMANDS``. Commands compute through the lower layers and print, plot and
 write through ``delta_gym.report``.
 """
 
