@@ -56,7 +56,7 @@ def test_stand_in_mlp_has_the_shipped_size_and_is_timed_every_tenth_tick(replay)
     loop, layout, limit = replay
     mlp = MlpStandIn(layout.size, residual_limit_nm=limit)
     assert [w.shape for w in mlp.weights] == [(layout.size, 256), (256, 256), (256, 3)]
-    calls = []
+    calls, outs = [], []
 
     class Counting:
         def reset(self):
@@ -65,15 +65,14 @@ def test_stand_in_mlp_has_the_shipped_size_and_is_timed_every_tenth_tick(replay)
         def act(self, obs):
             assert obs.shape == (layout.size,) and obs.dtype == np.float32
             calls.append("act")
-            return mlp.act(obs)
+            outs.append(mlp.act(obs))
+            return outs[-1]
 
     time_ticks(loop, 95, Counting(), layout, control_every=10)
     assert calls == ["reset"] + ["act"] * 10
     tau = mlp.act(np.ones(layout.size, dtype=np.float32))
     assert tau.shape == (3,) and np.all(np.abs(tau) <= limit)
-    assert np.allclose(
-        loop.state.residual_torque_nm,
-    )
+    assert np.allclose(loop.state.residual_torque_nm, outs[-1])  # the last act() is the held residual
     with pytest.raises(DeltaInputError):
         time_ticks(loop, 10, mlp)  # a controller needs the layout
 
