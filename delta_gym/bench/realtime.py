@@ -78,13 +78,15 @@ def _stats_us(ns: np.ndarray) -> dict:
 @dataclass
 class RealtimeResult:
     """A real-time run: ticks run of those asked, misses, jitter of the tick start (|late|), tick
-    durations and the device's reading-to-torque latency (us: p50, p99, max), why it stopped, whether
-    the device confirmed the stop, the device's own report and the load averages before and after."""
+    durations, the schedule's re-anchorings (a start a whole period late), the device's
+    reading-to-torque latency (us: p50, p99, max), why it stopped, whether the device confirmed the
+    stop, the device's own report and the load averages before and after."""
 
     ticks_asked: int
     ticks: int
     misses: int
     longest_streak: int
+    resyncs: int
     reason: str
     detail: str
     jitter_us: dict
@@ -172,6 +174,7 @@ def run_realtime(
         ticks=run.ticks,
         misses=run.misses,
         longest_streak=run.longest_streak,
+        resyncs=run.resyncs,
         reason=run.reason,
         detail=run.detail,
         jitter_us=_stats_us(np.abs(run.start_late_ns[: run.ticks])),

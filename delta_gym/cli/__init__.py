@@ -6,8 +6,8 @@ hyperparams, sweep, fit-law), ``record`` (curves, record) and ``firmware`` (benc
 realtime); ``args`` checks arguments and ``common`` holds what the commands share. To add a
 subcommand, write ``def cmd_name(args) -> int`` in its group (import heavy modules inside it, so
 that ``delta-gym --help`` stays fast), and a ``def add_name(subparsers)`` that builds its parser and
-calls ``set_defaults(func=cmd_name)``; then list the adder in ``SUBCOMMANDS``. Commands compute through the lower layers and print, plot and
-write through ``delta_gym.report``.
+calls ``set_defaults(func=cmd_name)``; then list the adder in ``SUBCOMMANDS``. Commands compute
+through the lower layers and print, plot and write through ``delta_gym.report``.
 """
 
 from __future__ import annotations

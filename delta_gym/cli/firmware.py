@@ -65,11 +65,22 @@ def cmd_realtime(args: argparse.Namespace) -> int:
     check_outputs(args, out_dir=False)
     if not args.seconds > 0:
         raise DeltaInputError(f"--seconds must be > 0, got {args.seconds:g}")
+    import sys
+
     from delta_gym.bench.realtime import run_realtime
     from delta_gym.report.console import console
     from delta_gym.report.firmware import realtime_table
 
-    result = run_realtime(args.seconds, args.miss_streak, args.seed, args.reply_timeout, args.watchdog)
+    def started(stage: str, done: int, total: int) -> None:
+        if done == total:
+            print(
+                f"device process up: the firmware runs at 1 kHz for {args.seconds:g} s (Ctrl-C stops it)",
+                file=sys.stderr,
+            )
+
+    result = run_realtime(
+        args.seconds, args.miss_streak, args.seed, args.reply_timeout, args.watchdog, progress=started
+    )
     con = console()
     con.print(realtime_table(result))
     write_json(result.to_dict(), args.json, con)

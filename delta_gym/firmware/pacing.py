@@ -2,8 +2,9 @@
 
 Tick k is scheduled at ``t0 + k * dt``: the loop sleeps until ``spin_s`` before the deadline, then
 spins on ``time.perf_counter`` (a sleep alone wakes up tens of microseconds late). A tick *misses*
-when it ends after the next deadline; a late tick starts at once (no tick is skipped: each one is a
-physics tick of the device). ``miss_streak`` misses in a row, a lost device (``LinkLost``) or
+when it ends after the next deadline; a late tick starts at once, and a start later than one whole
+period moves the schedule on (``resyncs``) rather than catching up in a burst of ticks (each tick is
+one physics tick of the device). ``miss_streak`` misses in a row, a lost device (``LinkLost``) or
 ``KeyboardInterrupt`` stop the loop; the caller then zeroes the torques (``LinkDevice.stop``).
 """
 
@@ -27,7 +28,7 @@ STOP_REASONS = ("done", "deadline misses", "device lost", "interrupted")
 class PacedRun:
     """What a paced run measured: per tick (only the first ``ticks`` entries are filled) the start's
     lateness (ns), the tick's duration (ns), the device's latency from reading to applied torque (ns,
-    -1 where unknown); the misses, the longest streak, and why it stopped."""
+    -1 where unknown); the misses, the longest streak, why it stopped, and how often the schedule was re-anchored."""
 
     ticks: int
     start_late_ns: np.ndarray
@@ -37,6 +38,7 @@ class PacedRun:
     longest_streak: int
     reason: str
     detail: str = ""
+    resyncs: int = 0
 
 
 def run_paced(
@@ -58,7 +60,7 @@ def run_paced(
     clock, sleep = time.perf_counter_ns, time.sleep
     dt_ns = int(round(dt_s * 1e9))
     spin_ns = int(spin_s * 1e9)
-    misses = streak = longest = 0
+    misses = streak = longest = resyncs = 0
     reason, detail = "done", ""
     k = 0
     t0 = clock() + dt_ns
@@ -73,11 +75,14 @@ def run_paced(
             while clock() < deadline:
                 pass
             start = clock()
+            late[k] = start - deadline
+            if start - deadline > dt_ns:  # a whole period late: re-anchor the schedule at this start
+                t0 += start - deadline
+                resyncs += 1
             tick()
             if on_tick is not None:
                 on_tick(k)
             end = clock()
-            late[k] = start - deadline
             dur[k] = end - start
             if latency is not None:
                 lat[k] = latency()
@@ -98,4 +103,4 @@ def run_paced(
     finally:
         if collecting:
             gc.enable()
-    return PacedRun(k, late, dur, lat, misses, longest, reason, detail)
+    return PacedRun(k, late, dur, lat, misses, longest, reason, detail, resyncs)

@@ -62,6 +62,7 @@ def realtime_table(result: RealtimeResult) -> Table:
         "",
     )
     table.add_row("longest streak of misses", str(result.longest_streak), "", "", "")
+    table.add_row("schedule re-anchored (a start a whole period late)", str(result.resyncs), "", "", "")
     table.add_row("jitter of the tick start |actual - scheduled|", "", *_us(result.jitter_us))
     table.add_row("tick (servo + round trip to the device)", "", *_us(result.duration_us))
     table.add_row("latency: encoder reading to torque applied", "", *_us(result.latency_us))
