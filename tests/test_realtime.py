@@ -158,7 +158,7 @@ def test_realtime_runs_two_seconds_and_stops_with_zero_torque():
     assert r.ticks == r.ticks_asked == 2000 and r.reason == "done"
     assert r.device["ticks"] == 2000 and r.device["rejected"] == 0
     assert r.stop_confirmed and r.device["reason"] == "stopped by the firmware"
-    assert r.device["last_torque_nm"] == [0.0, 0.0, 0.0] and r.device_exitcode == 0
+    assert tuple(r.device["last_torque_nm"]) == (0.0, 0.0, 0.0) and r.device_exitcode == 0
     assert r.latency_us["p50"] > 0 and r.jitter_us["p50"] >= 0
     assert 0 <= r.miss_percent <= 100
 
@@ -166,7 +166,7 @@ def test_realtime_runs_two_seconds_and_stops_with_zero_torque():
 def test_missed_deadline_streak_stops_safely():
     r = run_realtime(5.0, miss_streak=10, on_tick=lambda k: k >= 100 and time.sleep(0.004))
     assert r.reason == "deadline misses" and r.longest_streak == 10 and r.ticks < 200
-    assert r.stop_confirmed and r.device["last_torque_nm"] == [0.0, 0.0, 0.0] and r.device_exitcode == 0
+    assert r.stop_confirmed and tuple(r.device["last_torque_nm"]) == (0.0, 0.0, 0.0) and r.device_exitcode == 0
 
 
 def test_lost_device_process_stops_the_firmware():
@@ -197,5 +197,11 @@ def test_ctrl_c_stops_both_processes_with_zero_torque(tmp_path):
     assert data["reason"] == "interrupted" and 0 < data["ticks"] < 20000
     assert data["stop_confirmed"] and data["device"]["last_torque_nm"] == [0.0, 0.0, 0.0]
     assert data["device_exitcode"] == 0
-    with pytest.raises(ProcessLookupError):
-        os.killpg(proc.pid, 0)  # nothing of the group is left
+    for _ in range(50):  # nothing of the group is left (multiprocessing's helper exits just after)
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail("a process of the run outlived it")

@@ -151,10 +151,10 @@ class LinkDevice:
             raise LinkLost("the device closed the link")
         fields = unpack_state(data)
         rkind, seq, status, _rejected, read_ns, latency_ns, t, dt, limit, e0, e1, e2 = fields
-        if seq != self._seq:
-            raise LinkLost(f"the device answered command {seq}, not {self._seq}")
         if status & REJECTED:
             raise LinkLost("the device rejected a command")
+        if seq != self._seq:
+            raise LinkLost(f"the device answered command {seq}, not {self._seq}")
         if status & CLIPPED:
             self.clipped += 1
         self._kind = rkind
