@@ -111,3 +111,17 @@ def test_run_firmware_bench_times_each_controller(replay):
     )
     assert [c.name.split(" + ")[-1] for c in res.cases][1] == "mine every 10th"
     assert res.cases[1].control_ticks_p99_us is not None and res.cases[0].control_ticks_p99_us is None
+
+
+def test_bench_firmware_times_an_exported_controller_folder(tmp_path, capsys):
+    from delta_gym.control.dynamics_ff import FittedLawController
+    from delta_gym.control.export import export_controller
+
+    folder = tmp_path / "fitted"
+    export_controller(FittedLawController(), folder)
+    out = tmp_path / "bf.json"
+    args = ["bench-firmware", "--ticks", "200", "--no-progress", "--no-stand-in", "--controller", str(folder)]
+    assert main([*args, "--json", str(out)]) == 0
+    cases = json.loads(out.read_text())["cases"]
+    assert len(cases) == 2 and "fitted (numpy)" in cases[1]["name"]
+    assert cases[1]["control_ticks_p99_us"] > 0

@@ -196,6 +196,9 @@ def time_ticks(
     last = np.zeros(3)
     chunk = max(1, ticks // 100)
     if controller is not None:
+        size = int(getattr(controller, "observation_size", layout.size))
+        obs = np.zeros(size, dtype=np.float32)
+        n = min(size, layout.size)
         controller.reset()
     was_enabled = gc.isenabled()
     gc.disable()  # a collection is a pause the firmware would not have: timed apart, below
@@ -204,7 +207,9 @@ def time_ticks(
             t0 = clock()
             tick()
             if controller is not None and k % control_every == 0:
-                tau = controller.act(layout.build(state, last, zero3))
+                # a controller of another layout gets this one's fields, cut or padded to its size
+                obs[:n] = layout.build(state, last, zero3)[:n]
+                tau = controller.act(obs)
                 loop.set_residual(tau)
             out[k] = clock() - t0
             if k % chunk == 0:

@@ -12,14 +12,15 @@ from delta_gym.errors import DeltaInputError
 # --- bench-firmware ------------------------------------------------------------------------------
 
 
-def _load_controllers(dirs: list[str]) -> list[tuple[str, object]]:
-    if not dirs:
-        return []
-    try:
-        from delta_gym.firmware import load_controller  # type: ignore[attr-defined]
-    except ImportError as exc:
-        raise DeltaInputError("--controller needs delta_gym.firmware.load_controller (delta-gym export)") from exc
-    return [(d, load_controller(d)) for d in dirs]
+def _load_controllers(dirs: list[str], backend: str) -> list[tuple[str, object]]:
+    from pathlib import Path
+
+    from delta_gym.firmware import load_controller
+
+    for d in dirs:
+        if not Path(d).is_dir():
+            raise DeltaInputError(f"--controller: no controller folder at {d} (write one with delta-gym export)")
+    return [(f"{Path(d).name} ({backend})", load_controller(d, backend)) for d in dirs]
 
 
 def cmd_bench_firmware(args: argparse.Namespace) -> int:
@@ -29,7 +30,7 @@ def cmd_bench_firmware(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.firmware import firmware_bench_table
 
-    controllers = _load_controllers(args.controller)
+    controllers = _load_controllers(args.controller, args.backend)
     with rich_progress(not args.no_progress, stderr=True) as progress:
         result = run_firmware_bench(
             args.ticks, controllers, stand_in=not args.no_stand_in, control_every=args.control_every, progress=progress
@@ -49,6 +50,9 @@ def add_bench_firmware(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         help="an exported controller folder (delta-gym export); repeat for several",
+    )
+    p.add_argument(
+        "--backend", choices=("numpy", "onnxruntime"), default="numpy", help="how the controllers run (default: numpy)"
     )
     p.add_argument("--control-every", type=positive_int, default=10, help="ticks per act() call (default: 10, 100 Hz)")
     p.add_argument("--no-stand-in", action="store_true", help="leave out the numpy MLP stand-in [256, 256]")
