@@ -83,17 +83,25 @@ def calibration_file(text: str) -> str:
 
 def policy_file(text: str) -> str:
     """An argparse type: an existing policy zip (``run/policy`` finds ``run/policy.zip`` too), a run
-    folder of ``delta-gym train`` or ``rl_zoo3.train`` that holds one, or an exported controller folder."""
+    folder of ``delta-gym train`` or ``rl_zoo3.train`` that holds one, or an exported controller folder;
+    a zip must be a zip archive and its metadata JSON must read
+    (``delta_gym.control.policy_file.check_policy_file``)."""
+    from delta_gym.control.policy_file import check_policy_file
+
     path = Path(text)
-    if path.is_file():
+    if path.is_dir() and (path / "controller.json").is_file():
         return text
-    if path.suffix != ".zip" and path.with_name(path.name + ".zip").is_file():
-        return str(path.with_name(path.name + ".zip"))
-    if path.is_dir():
-        if any(path.glob("*.zip")) or (path / "controller.json").is_file():
-            return text
+    if path.is_dir() and not any(path.glob("*.zip")):
         raise argparse.ArgumentTypeError(f"{text!r} is a directory without a policy .zip file or controller.json")
-    raise argparse.ArgumentTypeError(f"policy file {text!r} does not exist")
+    if not path.exists() and not (path.suffix != ".zip" and path.with_name(path.name + ".zip").is_file()):
+        raise argparse.ArgumentTypeError(f"policy file {text!r} does not exist")
+    try:
+        check_policy_file(path)
+    except DeltaInputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if not path.exists():
+        return str(path.with_name(path.name + ".zip"))
+    return text
 
 
 def env_id(text: str) -> str:

@@ -7,7 +7,9 @@ import sys
 from pathlib import Path
 
 from delta_gym.cli.args import (
+    calibration_file,
     check_output_file,
+    finite_float,
     int_at_least,
     nonnegative_int,
 )
@@ -163,6 +165,9 @@ def add_calibrate(sub: argparse._SubParsersAction) -> None:
 
 def cmd_identify(args: argparse.Namespace) -> int:
     """Record excitation data on the simulated device and identify its lumped inertia and friction."""
+    path = check_output_file(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "identify" / "dynamics.json", "--out")
+    if not args.duration > 0:
+        raise DeltaInputError(f"--duration must be > 0 seconds, got {args.duration:g}")
     from delta_gym.device.sim import DeltaSim
     from delta_gym.firmware.identification import identify
     from delta_gym.report.console import console, rich_progress
@@ -174,7 +179,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
             result = identify(sim, sim.drive, args.duration, args.seed, calibration=args.calibration, progress=progress)
     finally:
         sim.close()
-    path = result.write(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "identify" / "dynamics.json")
+    path = result.write(path)
     con = console()
     con.print(identification_table(result))
     con.print(f"wrote {path} (use it with IdentifiedDynamicsController(dynamics='{path}'))")
@@ -184,8 +189,13 @@ def cmd_identify(args: argparse.Namespace) -> int:
 def add_identify(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("identify", help="identify the lumped inertia and friction from simulated excitation data")
     p.add_argument("--out", metavar="FILE", default=None, help="dynamics JSON (default out/identify/dynamics.json)")
-    p.add_argument("--duration", type=float, default=20.0, help="seconds of excitation")
-    p.add_argument("--seed", type=int, default=555)
-    p.add_argument("--calibration", default=None, help="calibration JSON of the gravity model (default: shipped)")
+    p.add_argument("--duration", type=finite_float, default=20.0, help="seconds of excitation")
+    p.add_argument("--seed", type=nonnegative_int, default=555)
+    p.add_argument(
+        "--calibration",
+        type=calibration_file,
+        default=None,
+        help="calibration JSON of the gravity model (default: shipped)",
+    )
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_identify)

@@ -22,27 +22,31 @@ from delta_gym.errors import DeltaInputError
 # --- curves --------------------------------------------------------------------------------------
 
 
-def _label_pair(text: str) -> tuple[str, str]:
+def _label_pair(text: str, what: str) -> tuple[str, str]:
     label, sep, value = text.rpartition("=")
     if not sep or not label or not value:
-        raise DeltaInputError(f"expected LABEL=VALUE, got {text!r}")
+        raise DeltaInputError(f"{what}: expected LABEL=VALUE, got {text!r}")
     return label, value
 
 
 def cmd_curves(args: argparse.Namespace) -> int:
     """Learning curves of training runs (their curve.csv) against zero-residual returns."""
     out = check_output_file(args.out, "--out")
-    from delta_gym.report.curves import learning_curves_png
+    from delta_gym.report.curves import learning_curves_png, read_curve
 
-    runs = dict(_label_pair(r) for r in args.runs)
+    runs = dict(_label_pair(r, "LABEL=RUN") for r in args.runs)
     for label, run in runs.items():
         path = Path(run)
         if not (path / "curve.csv").is_file() and not (path.is_file() and path.name.endswith(".csv")):
-            raise DeltaInputError(f"{label}: no curve.csv in {run}")
+            raise DeltaInputError(f"{label}={run}: no curve.csv in {run}")
+        read_curve(path)  # a file that is not a curve fails here, before the figure
     baselines = {}
     for b in args.baseline:
-        label, value = _label_pair(b)
-        baselines[label] = finite_float(value)
+        label, value = _label_pair(b, "--baseline")
+        try:
+            baselines[label] = finite_float(value)
+        except argparse.ArgumentTypeError as exc:
+            raise DeltaInputError(f"--baseline {b}: the return {exc}") from None
     print(f"wrote {learning_curves_png(runs, baselines, out)}")
     return 0
 

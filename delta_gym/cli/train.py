@@ -7,12 +7,17 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from delta_gym.cli.args import (
+    check_output_dir,
     check_output_file,
+    env_id,
     int_at_least,
+    nonnegative_int,
+    positive_int,
 )
 from delta_gym.cli.common import (
     DEFAULT_OUT_ROOT,
     add_params,
+    params_of,
 )
 from delta_gym.errors import DeltaInputError
 from delta_gym.training.hyperparams_file import ALGORITHMS
@@ -20,32 +25,76 @@ from delta_gym.training.hyperparams_file import ALGORITHMS
 # --- train ---------------------------------------------------------------------------------------
 
 
-def _yaml_overrides(items: Sequence[str]) -> dict:
-    """``KEY=VALUE`` pairs with YAML values (``--set``)."""
+def _yaml_overrides(items: Sequence[str], flag: str = "--set") -> dict:
+    """``KEY=VALUE`` pairs with YAML values (``--set``, ``--env-kwargs``); the numeric
+    hyperparameters are checked (``1e-4``, a string in YAML, counts as the number)."""
     import yaml
+
+    from delta_gym.training.hyperparams_file import NUMERIC_KEYS, check_hyperparam
 
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise DeltaInputError(f"--set expects KEY=VALUE, got {item!r}")
-        out[key] = yaml.safe_load(value)
+        if not sep or not key.strip():
+            raise DeltaInputError(f"{flag} expects KEY=VALUE, got {item!r}")
+        try:
+            parsed = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise DeltaInputError(f"{flag} {item}: the value is not valid YAML") from None
+        if flag == "--set":
+            if key in NUMERIC_KEYS and isinstance(parsed, str):
+                try:
+                    parsed = float(parsed) if NUMERIC_KEYS[key][0] is False else parsed
+                except ValueError:
+                    pass
+            try:
+                check_hyperparam(key, parsed)
+            except DeltaInputError as exc:
+                raise DeltaInputError(f"--set {item}: {exc}") from None
+            if key == "env_kwargs" and parsed is not None and not isinstance(parsed, dict):
+                raise DeltaInputError(f"--set {item}: env_kwargs must be a mapping, e.g. env_kwargs={{a: 1}}")
+        out[key] = parsed
     return out
+
+
+def _flagged(flag: str, path: str, exc: DeltaInputError) -> DeltaInputError:
+    """``exc`` prefixed with the flag (and the file unless the message starts with it)."""
+    text = str(exc)
+    return DeltaInputError(f"{flag} {text}" if text.startswith(str(path)) else f"{flag} {path}: {text}")
+
+
+def check_params_file(args: argparse.Namespace) -> str | None:
+    """``--params`` read now (in this process, before any worker); its absolute path, or None."""
+    if not args.params:
+        return None
+    try:
+        params_of(args)
+    except DeltaInputError as exc:
+        raise _flagged("--params", args.params, exc) from None
+    return str(Path(args.params).resolve())
 
 
 def cmd_train(args: argparse.Namespace) -> int:
     """Train a residual policy with stable-baselines3 from a zoo-format hyperparameter file."""
+    from delta_gym.training.hyperparams_file import load_hyperparams
     from delta_gym.training.train import train
 
+    out_dir = check_output_dir(args.out or Path("runs") / f"{args.env}_{args.algo}_seed{args.seed}")
     overrides = _yaml_overrides(args.set)
-    if args.params:  # a path: JSON-ready in the metadata, read by every env (also subprocess workers)
-        overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "params": str(Path(args.params).resolve())}
+    params = check_params_file(args)
+    if params:  # a path: JSON-ready in the metadata, read by every env (also subprocess workers)
+        overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "params": params}
+    if args.hyperparams is not None:
+        try:
+            load_hyperparams(args.algo, args.env, args.hyperparams)
+        except DeltaInputError as exc:
+            raise _flagged("--hyperparams", args.hyperparams, exc) from None
     out = train(
         args.env,
         args.algo,
         args.timesteps,
         args.seed,
-        args.out,
+        out_dir,
         args.n_envs,
         args.eval_freq,
         args.eval_episodes,
@@ -60,16 +109,18 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def add_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train a residual policy (SAC/TD3, zoo-format hyperparameters; [train] extra)")
-    p.add_argument("--env", default="DeltaHaptic-v0", help="registered id (with or without the delta_gym: prefix)")
+    p.add_argument(
+        "--env", type=env_id, default="DeltaHaptic-v0", help="registered id (with or without the delta_gym: prefix)"
+    )
     p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
-    p.add_argument("--timesteps", type=int, default=None, help="override n_timesteps of the hyperparameters")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--n-envs", type=int, default=None, help="override n_envs (>1: subprocess workers)")
+    p.add_argument("--timesteps", type=positive_int, default=None, help="override n_timesteps of the hyperparameters")
+    p.add_argument("--seed", type=nonnegative_int, default=0)
+    p.add_argument("--n-envs", type=positive_int, default=None, help="override n_envs (>1: subprocess workers)")
     p.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_seed<seed>)")
     p.add_argument("--hyperparams", default=None, metavar="YML", help="zoo-format file (default: the shipped one)")
-    p.add_argument("--eval-freq", type=int, default=10_000, help="steps between held-out evaluations")
-    p.add_argument("--eval-episodes", type=int, default=4)
-    p.add_argument("--checkpoint-freq", type=int, default=50_000)
+    p.add_argument("--eval-freq", type=positive_int, default=10_000, help="steps between held-out evaluations")
+    p.add_argument("--eval-episodes", type=positive_int, default=4)
+    p.add_argument("--checkpoint-freq", type=positive_int, default=50_000)
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")
     add_params(p)

@@ -37,6 +37,11 @@ import numpy as np
 
 from delta_gym.errors import DeltaInputError
 
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 #: SB3 algorithms a policy file may name (sb3-contrib's TQC when installed).
 ALGORITHMS = ("sac", "td3", "tqc", "ddpg", "ppo", "a2c")
 
@@ -181,12 +186,33 @@ def _resolve(path: Path) -> Path:
     raise DeltaInputError(f"no policy zip in the folder {path}")
 
 
-def load_policy(path: str | Path, require_normalization: bool = False) -> PolicyFile:
-    """Read a policy written by ``save_policy`` (``delta-gym train``) or by rl-baselines3-zoo.
+def _not_a_policy(path: Path, why: str) -> DeltaInputError:
+    return DeltaInputError(f"not a delta_gym policy: {path} ({why})")
 
-    ``require_normalization``: True refuses any policy without statistics; otherwise (default) a
-    policy is refused only where its metadata says there should be statistics, and one without
-    statistics or metadata loads with a ``PolicyNormalizationWarning``."""
+
+def _read_metadata(path: Path, meta_path: Path) -> dict:
+    """The policy's metadata JSON (a mapping), or a DeltaInputError naming both files."""
+    try:
+        meta = json.loads(meta_path.read_text())
+    except UnicodeDecodeError:
+        raise _not_a_policy(path, f"its metadata {meta_path.name} is not text") from None
+    except json.JSONDecodeError as exc:
+        raise _not_a_policy(path, f"its metadata {meta_path.name} is not valid JSON at line {exc.lineno}") from None
+    except OSError as exc:
+        raise _not_a_policy(path, f"cannot read its metadata {meta_path.name}: {exc.strerror or exc}") from None
+    if not isinstance(meta, dict):
+        raise _not_a_policy(path, f"its metadata {meta_path.name} is not a JSON object")
+    return meta
+
+
+def _metadata_path(path: Path) -> Path | None:
+    return next((p for p in (path.with_suffix(".json"), path.with_name("policy.json")) if p.is_file()), None)
+
+
+def check_policy_file(path: str | Path) -> Path:
+    """The policy zip that ``path`` names (a zip, a name without its .zip, a run folder), checked
+    without loading it: it exists, is a zip archive, and its metadata JSON (if any) reads. Raises
+    DeltaInputError otherwise; ``load_policy`` runs the same checks first."""
     given = path
     path = Path(path)
     if not path.exists() and path.suffix != ".zip" and path.with_name(path.name + ".zip").is_file():
@@ -194,10 +220,27 @@ def load_policy(path: str | Path, require_normalization: bool = False) -> Policy
     if not path.exists():
         raise DeltaInputError(f"policy file {str(given)!r} does not exist or is not a file")
     path = _resolve(path)
-    meta_path = next((p for p in (path.with_suffix(".json"), path.with_name("policy.json")) if p.is_file()), None)
+    if not path.is_file():
+        raise _not_a_policy(path, "not a regular file")
+    if not zipfile.is_zipfile(path):
+        raise _not_a_policy(path, "not a zip file")
+    meta_path = _metadata_path(path)
+    if meta_path is not None:
+        _read_metadata(path, meta_path)
+    return path
+
+
+def load_policy(path: str | Path, require_normalization: bool = False) -> PolicyFile:
+    """Read a policy written by ``save_policy`` (``delta-gym train``) or by rl-baselines3-zoo.
+
+    ``require_normalization``: True refuses any policy without statistics; otherwise (default) a
+    policy is refused only where its metadata says there should be statistics, and one without
+    statistics or metadata loads with a ``PolicyNormalizationWarning``."""
+    path = check_policy_file(path)
+    meta_path = _metadata_path(path)
     layout, params_dir = "delta_gym", None
     if meta_path is not None:
-        meta = json.loads(meta_path.read_text())
+        meta = _read_metadata(path, meta_path)
     else:
         params_dir = _zoo_params_dir(path)
         meta = _zoo_metadata(params_dir, path.parent) if params_dir is not None else {}
@@ -236,12 +279,16 @@ def load_policy(path: str | Path, require_normalization: bool = False) -> Policy
             PolicyNormalizationWarning,
             stacklevel=2,
         )
-    with found.open("rb") as fh:
-        vn = pickle.load(fh)
+    try:
+        with found.open("rb") as fh:
+            vn = pickle.load(fh)  # noqa: S301 - a pickle runs code: load only trusted files (docs/training.md)
+        mean, var = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError, TypeError, ValueError) as exc:
+        raise DeltaInputError(f"not the VecNormalize statistics of a policy: {found} ({_one_line(exc)})") from None
     out.normalization_path = found
     out.clip_obs = float(getattr(vn, "clip_obs", 10.0))
     if getattr(vn, "norm_obs", True):
-        out.obs_mean, out.obs_var = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
+        out.obs_mean, out.obs_var = mean, var
     elif expected:
         raise DeltaInputError(f"{found} does not normalise observations, but {path}'s metadata says it should")
     return out
@@ -252,8 +299,8 @@ def _load_model(path: Path, meta: dict):
     if algo:
         try:
             return _algorithm_class(str(algo).lower()).load(path, device="cpu")
-        except (zipfile.BadZipFile, KeyError, EOFError) as exc:
-            raise DeltaInputError(f"policy file {str(path)!r} is not a stable-baselines3 model: {exc}") from None
+        except (zipfile.BadZipFile, KeyError, EOFError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
+            raise _not_a_policy(path, f"not a stable-baselines3 {algo} model: {_one_line(exc)}") from None
     errors = []
     for name in ("sac", "td3"):  # no metadata: try the algorithms the project trains
         try:

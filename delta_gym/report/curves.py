@@ -7,20 +7,36 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from delta_gym.errors import DeltaInputError
 from delta_gym.report.style import save_png, use_agg
+
+COLUMNS = ("timesteps", "wall_s", "eval_mean_return")
 
 
 def read_curve(path: str | Path) -> tuple[list[int], list[float], list[float]]:
-    """(timesteps, wall seconds, mean return) of a run's ``curve.csv`` (or of its folder)."""
+    """(timesteps, wall seconds, mean return) of a run's ``curve.csv`` (or of its folder); a file
+    that is not such a table raises DeltaInputError naming the file, the line and what is wrong."""
     path = Path(path)
     if path.is_dir():
         path = path / "curve.csv"
     steps, wall, ret = [], [], []
-    with path.open() as fh:
-        for row in csv.DictReader(fh):
-            steps.append(int(row["timesteps"]))
-            wall.append(float(row["wall_s"]))
-            ret.append(float(row["eval_mean_return"]))
+    try:
+        with path.open(newline="") as fh:
+            reader = csv.DictReader(fh)
+            missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
+            if missing:
+                raise DeltaInputError(
+                    f"{path} is not a curve.csv of delta-gym train: no column {', '.join(map(repr, missing))}"
+                )
+            for row in reader:
+                try:
+                    steps.append(int(row["timesteps"]))
+                    wall.append(float(row["wall_s"]))
+                    ret.append(float(row["eval_mean_return"]))
+                except (TypeError, ValueError):
+                    raise DeltaInputError(f"{path}: line {reader.line_num} is not 3 numbers") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise DeltaInputError(f"cannot read {path}: {getattr(exc, 'strerror', None) or exc}") from None
     return steps, wall, ret
 
 

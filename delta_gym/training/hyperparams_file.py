@@ -49,10 +49,26 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
 
     file = Path(path) if path is not None else hyperparams_path(algo)
     if not file.is_file():
-        raise DeltaInputError(f"hyperparameter file {file} does not exist")
-    table = yaml.safe_load(file.read_text()) or {}
+        kind = "a directory, not a file" if file.is_dir() else "no such file"
+        raise DeltaInputError(f"{file}: {kind} (a hyperparameter file)")
+    try:
+        table = yaml.safe_load(file.read_text()) or {}
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise DeltaInputError(f"{file}: not valid YAML{where}") from None
+    except yaml.YAMLError:
+        raise DeltaInputError(f"{file}: not valid YAML") from None
+    except UnicodeDecodeError:
+        raise DeltaInputError(f"{file}: not a text file") from None
+    except OSError as exc:
+        raise DeltaInputError(f"{file}: cannot read it ({exc.strerror or exc})") from None
+    if not isinstance(table, dict):
+        raise DeltaInputError(f"{file}: not a mapping of env ids to hyperparameters")
     for key in (env_id, env_id.removeprefix("delta_gym:"), f"delta_gym:{env_id}", "default"):
         if key in table:
+            if not isinstance(table[key], dict):
+                raise DeltaInputError(f"{file}: the entry {key!r} is not a mapping of hyperparameters")
             return copy.deepcopy(dict(table[key]))
     raise DeltaInputError(f"no hyperparameters for {env_id} in {file} (have: {', '.join(map(str, table))})")
 
@@ -108,3 +124,82 @@ def literal_kwargs(value: Any, key: str) -> dict[str, Any]:
         if isinstance(result, dict):
             return result
     raise DeltaInputError(f"{key} must be a mapping, got {value!r}")
+
+
+#: Numeric hyperparameters: (integer?, lowest value, the lowest excluded?). ``learning_rate`` may
+#: also be the zoo's ``lin_<x>``; ``ent_coef`` also ``auto`` or ``auto_<x>``; ``train_freq`` also
+#: a pair ``[n, "step"|"episode"]``.
+NUMERIC_KEYS: dict[str, tuple[bool, float, bool]] = {
+    "n_timesteps": (True, 1, False),
+    "n_envs": (True, 1, False),
+    "learning_rate": (False, 0.0, True),
+    "gamma": (False, 0.0, False),
+    "tau": (False, 0.0, False),
+    "batch_size": (True, 1, False),
+    "buffer_size": (True, 1, False),
+    "learning_starts": (True, 0, False),
+    "train_freq": (True, 1, False),
+    "gradient_steps": (True, -1, False),
+    "ent_coef": (False, 0.0, False),
+    "target_update_interval": (True, 1, False),
+    "policy_delay": (True, 1, False),
+    "target_policy_noise": (False, 0.0, False),
+    "target_noise_clip": (False, 0.0, False),
+    "noise_std": (False, 0.0, False),
+    "frame_stack": (True, 1, False),
+    "top_quantiles_to_drop_per_net": (True, 0, False),
+}
+#: Hyperparameters that are at most 1.
+AT_MOST_ONE = ("gamma", "tau")
+
+
+def _number_ok(value: Any, integer: bool, low: float, low_open: bool) -> bool:
+    import math
+
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return False
+    if integer and not isinstance(value, int):
+        return False
+    if not math.isfinite(value):
+        return False
+    return value > low if low_open else value >= low
+
+
+def check_hyperparam(key: str, value: Any) -> None:
+    """Raise DeltaInputError if ``value`` cannot be the hyperparameter ``key`` (the numeric ones of
+    ``NUMERIC_KEYS``; others are left to the algorithm), with a message naming the key and the range."""
+    if key not in NUMERIC_KEYS or value is None:
+        return
+    integer, low, low_open = NUMERIC_KEYS[key]
+    kind = "an integer" if integer else "a number"
+    bound = f"> {low:g}" if low_open else f">= {low:g}"
+    if key in AT_MOST_ONE:
+        bound += " and <= 1"
+    ok = _number_ok(value, integer, low, low_open) and not (key in AT_MOST_ONE and value > 1)
+    extra = ""
+    if key == "learning_rate":
+        extra = " or lin_<x>"
+        if isinstance(value, str) and value.startswith("lin_"):
+            ok = _number_ok(_float_or_none(value[4:]), False, 0.0, True)
+    elif key == "ent_coef":
+        extra = ", auto or auto_<x>"
+        if isinstance(value, str) and (value == "auto" or value.startswith("auto_")):
+            ok = value == "auto" or _number_ok(_float_or_none(value[5:]), False, 0.0, True)
+    elif key == "train_freq" and isinstance(value, list | tuple):
+        extra = ' or [n, "step" or "episode"]'
+        ok = len(value) == 2 and _number_ok(value[0], True, 1, False) and value[1] in ("step", "episode")
+    if not ok:
+        raise DeltaInputError(f"{key} must be {kind} {bound}{extra}, got {value!r}")
+
+
+def _float_or_none(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def check_hyperparams(hp: dict[str, Any]) -> None:
+    """``check_hyperparam`` on every entry of ``hp``."""
+    for key, value in hp.items():
+        check_hyperparam(str(key), value)

@@ -25,14 +25,22 @@ from typing import Any
 import numpy as np
 
 from delta_gym.control.policy_file import save_policy
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_int
 from delta_gym.training.callbacks import TrainingFailures, zero_last_layer
-from delta_gym.training.hyperparams_file import EVAL_SEED_BASE, literal_kwargs, load_hyperparams, named_objects
+from delta_gym.training.hyperparams_file import (
+    EVAL_SEED_BASE,
+    check_hyperparams,
+    literal_kwargs,
+    load_hyperparams,
+    named_objects,
+)
 
 __all__ = [
     "EVAL_SEED_BASE",
     "Setup",
     "build",
+    "check_env",
+    "check_run_folder",
     "load_hyperparams",
     "make_env_fn",
     "train",
@@ -54,6 +62,32 @@ def make_env_fn(env_id: str, env_kwargs: dict[str, Any], wrappers: list | None =
         return env
 
     return _make
+
+
+def check_env(env_id: str, env_kwargs: dict[str, Any], wrappers: list | None = None) -> None:
+    """Make (and close) one env of ``env_id`` with ``env_kwargs`` in this process: an unknown id or a
+    bad argument raises DeltaInputError here, before any worker process is started."""
+    import gymnasium as gym
+
+    try:
+        env = make_env_fn(env_id, env_kwargs, wrappers)()
+    except gym.error.Error as exc:
+        raise DeltaInputError(f"env {env_id!r}: {exc}") from None
+    except TypeError as exc:
+        raise DeltaInputError(f"env_kwargs of {env_id}: {exc}") from None
+    env.close()
+
+
+def check_run_folder(out: str | Path, name: str = "out") -> Path:
+    """``out`` as a run folder: created now, or a DeltaInputError if a file is in the way."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise DeltaInputError(f"{name} {str(out)!r} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DeltaInputError(f"{name} {str(out)!r} cannot be created ({exc.strerror or exc})") from None
+    return out
 
 
 def _schedule(value: Any) -> Any:
@@ -123,6 +157,7 @@ def build(
     # step 10x slower (62 ms against 5 ms, measured).
     torch.set_num_threads(1)
     hp = dict(hp)
+    check_hyperparams(hp)
     timesteps = int(timesteps or hp.pop("n_timesteps", 0))
     hp.pop("n_timesteps", None)
     if timesteps <= 0:
@@ -147,6 +182,8 @@ def build(
     policy = hp.pop("policy", "MlpPolicy")
 
     vec_cls = SubprocVecEnv if subproc and n_envs > 1 else DummyVecEnv
+    if vec_cls is SubprocVecEnv:  # a bad env fails here, in one line, not as the workers' tracebacks
+        check_env(env_id, env_kwargs, wrappers)
     venv = make_vec_env(make_env_fn(env_id, env_kwargs, wrappers), n_envs=n_envs, seed=seed, vec_env_cls=vec_cls)
     if frame_stack:
         venv = VecFrameStack(venv, int(frame_stack))
@@ -162,9 +199,9 @@ def build(
         model = algorithms[algo](
             policy, venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard_log, device="cpu", **hp
         )
-    except TypeError as exc:
+    except (TypeError, ValueError, AssertionError) as exc:  # SB3 checks some arguments with assert
         venv.close()
-        raise DeltaInputError(f"bad hyperparameter for {algo}: {exc}") from exc
+        raise DeltaInputError(f"bad hyperparameter for {algo}: {' '.join(str(exc).split())}") from exc
     saved = {k: v for k, v in hp.items() if k not in ("action_noise",)}
     if noise_type:
         saved.update(noise_type=noise_type, noise_std=noise_std)
@@ -203,8 +240,11 @@ def train(
     env_id = env_id.removeprefix("delta_gym:")
     hp = load_hyperparams(algo, env_id, hyperparams)
     hp.update(overrides or {})
-    out = Path(out or Path("runs") / f"{env_id}_{algo}_seed{seed}")
-    out.mkdir(parents=True, exist_ok=True)
+    check_hyperparams(hp)
+    check_int(eval_freq, "eval_freq", 1)
+    check_int(eval_episodes, "eval_episodes", 1)
+    check_int(checkpoint_freq, "checkpoint_freq", 1)
+    out = check_run_folder(out or Path("runs") / f"{env_id}_{algo}_seed{seed}")
     tb = None
     try:
         import tensorboard  # noqa: F401
