@@ -11,6 +11,7 @@ from __future__ import annotations
 import difflib
 import math
 import numbers
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -38,6 +39,16 @@ class ClosedError(DeltaInputError):
 
 class SimulationError(RuntimeError):
     """The physics simulation blew up (NaN state) or a loop came apart."""
+
+
+_URL_PASSWORD = re.compile(r"(?P<head>[A-Za-z][A-Za-z0-9+.-]*://[^/:@\s]*:)[^@\s]*@")
+
+
+def redact_url(text: object) -> str:
+    """``text`` with the password of every URL in it replaced by ``***``
+    (``postgresql://user:***@host/db``): what logs, files and error messages may show of a
+    storage URL."""
+    return _URL_PASSWORD.sub(lambda m: f"{m['head']}***@", str(text))
 
 
 def bad_entries(mask: np.ndarray, limit: int = 5) -> str:

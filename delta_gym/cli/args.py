@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NoReturn
 
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, redact_url
 
 
 class Parser(argparse.ArgumentParser):
@@ -149,7 +149,7 @@ def check_output_file(path: str | Path | None, flag: str) -> Path | None:
 
 def one_line(exc: BaseException) -> str:
     """An exception's message on one line."""
-    text = " ".join(str(exc).split())
+    text = redact_url(" ".join(str(exc).split()))  # a storage URL's password never reaches the terminal
     return text or type(exc).__name__
 
 

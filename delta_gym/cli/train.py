@@ -153,13 +153,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """One Optuna worker: run trials of a study in a shared storage (SQLite or PostgreSQL)."""
     import optuna
 
-    from delta_gym.training.sweep import SweepConfig, best_policy_path, run_sweep
+    from delta_gym.training.sweep import SweepConfig, best_policy_path, check_config, check_storage, run_sweep
 
-    env_kwargs = _yaml_overrides(args.env_kwargs)
-    if args.params:
-        env_kwargs["params"] = str(Path(args.params).resolve())
+    check_output_dir(args.out)
+    env_kwargs = _yaml_overrides(args.env_kwargs, "--env-kwargs")
+    params = check_params_file(args)
+    if params:
+        env_kwargs["params"] = params
     cfg = SweepConfig(
-        env_id=args.env.removeprefix("delta_gym:"),
+        env_id=args.env,
         algo=args.algo,
         timesteps=args.timesteps,
         n_evaluations=args.n_evaluations,
@@ -169,6 +171,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         env_kwargs=env_kwargs or None,
         overrides=_yaml_overrides(args.set) or None,
     )
+    check_config(cfg)  # in this process: a bad env or hyperparameter is one line, not a failed trial
+    try:
+        check_storage(args.storage)
+    except DeltaInputError as exc:
+        raise DeltaInputError(f"--{exc}") from None  # "--storage <url, password redacted>: ..."
 
     def report_trial(study, trial) -> None:  # one line per finished trial of this worker
         value = "" if trial.value is None else f", value {trial.value:.3f}"
@@ -198,15 +205,17 @@ def add_sweep(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sweep", help="Optuna sweep worker (SQLite or a shared PostgreSQL URL; [sweep] extra)")
     p.add_argument("--study", default="delta_gym", help="study name (workers of one sweep share it)")
     p.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna storage URL (default {DEFAULT_STORAGE})")
-    p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
-    p.add_argument("--total-trials", type=int, default=None, help="stop all workers at this many finished trials")
-    p.add_argument("--env", default="DeltaHaptic-v0")
+    p.add_argument("--n-trials", type=positive_int, default=10, help="trials this worker runs")
+    p.add_argument(
+        "--total-trials", type=positive_int, default=None, help="stop all workers at this many finished trials"
+    )
+    p.add_argument("--env", type=env_id, default="DeltaHaptic-v0")
     p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
-    p.add_argument("--timesteps", type=int, default=20_000, help="env steps per trial")
-    p.add_argument("--n-evaluations", type=int, default=4, help="intermediate evaluations per trial (pruning)")
-    p.add_argument("--eval-episodes", type=int, default=2)
+    p.add_argument("--timesteps", type=positive_int, default=20_000, help="env steps per trial")
+    p.add_argument("--n-evaluations", type=positive_int, default=4, help="intermediate evaluations per trial (pruning)")
+    p.add_argument("--eval-episodes", type=positive_int, default=2)
     p.add_argument("--pruner", default="median", choices=PRUNERS)
-    p.add_argument("--seed", type=int, default=0, help="trial n trains with seed SEED + n")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="trial n trains with seed SEED + n")
     p.add_argument("--out", default="runs/sweeps", help="folder of the trials' policies (<out>/<study>/trial_<n>/)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env arguments (YAML values)")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="hyperparameter overrides (YAML values)")

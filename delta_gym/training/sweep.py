@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_int, redact_url
 from delta_gym.training.hyperparams_file import EVAL_SEED_BASE, load_hyperparams
 
 #: Default storage: a SQLite file in the working directory (one machine).
@@ -62,33 +62,109 @@ def sample_hyperparams(trial: Any, algo: str) -> dict[str, Any]:
     return hp
 
 
-def make_storage(url: str):
-    """An Optuna storage for ``url``: a SQLite file (its folder is created; workers wait for its
-    lock instead of failing), a PostgreSQL/MySQL URL (with heartbeats, so that a dead worker's
-    trial is failed), or a ``.log`` journal file. Workers started at once on a fresh database race
-    to create Optuna's tables (PostgreSQL: a duplicate ``pg_type`` key; SQLite: a duplicate
-    ``alembic_version``): the losers retry."""
-    import optuna
-    from sqlalchemy.exc import SQLAlchemyError
+#: Seconds a worker waits for a PostgreSQL/MySQL server to answer before it gives up.
+CONNECT_TIMEOUT_S = 5
 
+
+def _one_line(exc: BaseException) -> str:
+    return redact_url(" ".join(str(exc).split()) or type(exc).__name__)
+
+
+def _engine_kwargs(url: str) -> dict[str, Any]:
+    """Connection arguments: SQLite waits for its lock; a server gets a connect timeout."""
+    if url.startswith("sqlite"):
+        return {"connect_args": {"timeout": 60}}
+    if url.startswith(("postgresql", "mysql")):
+        return {"connect_args": {"connect_timeout": CONNECT_TIMEOUT_S}}
+    return {}
+
+
+def check_storage(url: str) -> None:
+    """Parse ``url`` and open (and close) one connection to it, within ``CONNECT_TIMEOUT_S``: a
+    malformed URL, a missing driver or a server that cannot be reached raise DeltaInputError, with
+    the password redacted."""
+    if not isinstance(url, str) or not url.strip():
+        raise DeltaInputError(f"storage must be a database URL or a .log journal file, got {url!r}")
     if url.endswith(".log") and "://" not in url:
-        return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(url))
-    kwargs: dict[str, Any] = {}
+        return
+    from sqlalchemy import create_engine
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError, SQLAlchemyError
+
+    shown = redact_url(url)
+    try:
+        make_url(url).get_dialect()
+    except NoSuchModuleError:
+        raise DeltaInputError(f"storage {shown}: unknown database or driver (e.g. sqlite:///file.db)") from None
+    except (ArgumentError, ValueError):
+        raise DeltaInputError(f"storage {shown}: not a database URL (e.g. sqlite:///file.db)") from None
+    except ImportError as exc:
+        raise DeltaInputError(f"storage {shown}: its database driver is not installed ({exc.name})") from None
     if url.startswith("sqlite:///"):
         path = Path(url.removeprefix("sqlite:///"))
         if str(path) not in ("", ":memory:"):
-            path.parent.mkdir(parents=True, exist_ok=True)
-        kwargs["engine_kwargs"] = {"connect_args": {"timeout": 60}}
-    elif url.startswith(("postgresql", "mysql")):
+            if path.is_dir():
+                raise DeltaInputError(f"storage {shown}: {path} is a directory, not a database file")
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise DeltaInputError(f"storage {shown}: cannot create {path.parent} ({exc.strerror})") from None
+    try:
+        engine = create_engine(url, **_engine_kwargs(url))
+        try:
+            with engine.connect():
+                pass
+        finally:
+            engine.dispose()
+    except (SQLAlchemyError, ImportError, TypeError, ValueError, OSError) as exc:
+        cause = getattr(exc, "orig", None) or exc
+        raise DeltaInputError(f"storage {shown}: cannot connect ({_one_line(cause)})") from None
+
+
+def make_storage(url: str):
+    """An Optuna storage for ``url``: a SQLite file (its folder is created; workers wait for its
+    lock instead of failing), a PostgreSQL/MySQL URL (with heartbeats, so that a dead worker's
+    trial is failed, and a connect timeout), or a ``.log`` journal file. ``check_storage`` runs
+    first. Workers started at once on a fresh database race to create Optuna's tables
+    (PostgreSQL: a duplicate ``pg_type`` key; SQLite: a duplicate ``alembic_version``): the losers
+    retry."""
+    import optuna
+    from sqlalchemy.exc import SQLAlchemyError
+
+    check_storage(url)
+    if url.endswith(".log") and "://" not in url:
+        return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(url))
+    kwargs: dict[str, Any] = {"engine_kwargs": _engine_kwargs(url)}
+    if url.startswith(("postgresql", "mysql")):
         kwargs.update(heartbeat_interval=60, grace_period=180)
     for attempt in range(10):
         try:
             return optuna.storages.RDBStorage(url, **kwargs)
-        except SQLAlchemyError:
+        except SQLAlchemyError as exc:
             if attempt == 9:
-                raise
+                raise DeltaInputError(f"storage {redact_url(url)}: {_one_line(exc)}") from None
             time.sleep(0.2 + 0.3 * attempt)
     raise AssertionError("unreachable")
+
+
+def check_config(cfg: SweepConfig) -> None:
+    """The trials' settings, checked in this process before a study is joined: the counts, the
+    env id and its arguments (one env is made and closed), the hyperparameters."""
+    from delta_gym.envs.registration import ENV_IDS
+    from delta_gym.training.hyperparams_file import check_hyperparams
+    from delta_gym.training.train import check_env
+
+    for name in ("timesteps", "n_evaluations", "eval_episodes"):
+        check_int(getattr(cfg, name), name, 1)
+    check_int(cfg.seed_base, "seed_base", 0)
+    env_id = cfg.env_id.removeprefix("delta_gym:")
+    if env_id not in ENV_IDS:
+        raise DeltaInputError(f"unknown env {cfg.env_id!r}; choose one of {', '.join(ENV_IDS)}")
+    hp = load_hyperparams(cfg.algo, env_id)
+    hp.update(cfg.overrides or {})
+    check_hyperparams(hp)
+    env_kwargs = {**(hp.get("env_kwargs") or {}), **(cfg.env_kwargs or {})}
+    check_env(env_id, env_kwargs)
 
 
 def make_pruner(name: str, n_evaluations: int):
@@ -196,8 +272,10 @@ def run_sweep(
     import optuna
 
     cfg = cfg or SweepConfig()
-    if n_trials < 1:
-        raise DeltaInputError("n_trials must be >= 1")
+    check_int(n_trials, "n_trials", 1)
+    if total_trials is not None:
+        check_int(total_trials, "total_trials", 1)
+    check_config(cfg)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(
         study_name=study_name,
