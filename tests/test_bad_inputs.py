@@ -185,3 +185,33 @@ def test_identify_out_under_a_regular_file_is_one_line(fixtures, monkeypatch, ca
     assert_one_line(code, lines, "identify", "--duration")
     code, lines = run(["identify", "--calibration", "corrupt.json"], capsys)
     assert_one_line(code, lines, "identify", "--calibration")
+
+
+# --- a closed simulator ------------------------------------------------------------------------
+
+
+STATE_PROPERTIES = (
+    "state", "time_s", "alpha_rad", "alpha_dot_radps", "handle_pos_m", "handle_vel_mps", "alpha_floats",
+    "alpha_dot_floats", "handle_pos_floats", "handle_vel_floats", "saturated", "any_saturated",
+)  # fmt: skip
+STATE_METHODS = ("encoder_alpha_rad", "encoder_floats", "read_encoders", "closure_error_m", "advance")
+
+
+@pytest.mark.parametrize("cable", [None, 500.0], ids=["rigid", "cable"])
+def test_every_state_read_of_a_closed_sim_raises(cable):
+    from delta_gym.device.drive import DriveParams
+    from delta_gym.device.sim import DeltaSim
+    from delta_gym.errors import ClosedError
+
+    sim = DeltaSim(drive=DriveParams(cable_stiffness_nm_per_rad=cable))
+    sim.step_fast((0.0, 0.0, 0.0))
+    sim.close()
+    for name in STATE_PROPERTIES:
+        with pytest.raises(ClosedError, match="closed"):
+            getattr(sim, name)
+    for name in STATE_METHODS:
+        with pytest.raises(ClosedError, match="closed"):
+            getattr(sim, name)()
+    assert sim.closed
+    with pytest.raises(AttributeError):
+        sim.no_such_attribute  # noqa: B018

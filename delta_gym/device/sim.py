@@ -55,6 +55,13 @@ def _one_vec3(x: ArrayLike, name: str) -> np.ndarray:
     return arr.reshape(3)
 
 
+#: What a closed DeltaSim forgets: the joint state, time, torques, saturation flags, the rotor and
+#: the encoders, so that every state read after ``close()`` raises ClosedError, not a stale value.
+_STATE_ATTRIBUTES = frozenset(
+    {"_a", "_ad", "_p", "_v", "_time_s", "_last_torque", "_saturated", "_command_nm", "rotor", "encoders"}
+)
+
+
 class DeltaSim(SimWorld):
     """The simulated device. Entry point for tests, envs and benchmarks.
 
@@ -441,7 +448,8 @@ class DeltaSim(SimWorld):
         return self._closed
 
     def close(self) -> None:
-        """Disconnect the physics client (idempotent); every later call that needs physics raises
+        """Disconnect the physics client (idempotent); every later call that needs physics, and every
+        read of the state (``state``, ``alpha_rad``, ``handle_pos_m``, the encoders ...), raises
         ClosedError."""
         cid = getattr(self, "client_id", None)
         if cid is not None and pb.isConnected(cid):
@@ -449,6 +457,15 @@ class DeltaSim(SimWorld):
         self.client_id = None
         self._closed = True
         self._saved_states = set()
+        for name in _STATE_ATTRIBUTES:  # later reads go to __getattr__, which raises
+            self.__dict__.pop(name, None)
+
+    def __getattr__(self, name: str) -> object:
+        """Only called for a missing attribute: the state of a closed sim is gone (no cost on the
+        per-step path, whose attributes are found before this is consulted)."""
+        if name in _STATE_ATTRIBUTES and self.__dict__.get("_closed", False):
+            raise ClosedError(f"this DeltaSim was closed; its state ({name}) is gone; make a new DeltaSim")
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def __reduce_ex__(self, protocol: object) -> object:
         """A DeltaSim owns a physics client, which cannot be shared or pickled: refuse clearly
