@@ -215,3 +215,59 @@ def test_every_state_read_of_a_closed_sim_raises(cable):
     assert sim.closed
     with pytest.raises(AttributeError):
         sim.no_such_attribute  # noqa: B018
+
+
+# --- untrusted policy files --------------------------------------------------------------------
+
+
+def _copy_shipped_policy(folder):
+    import shutil
+    from importlib import resources
+
+    folder.mkdir(parents=True, exist_ok=True)
+    shipped = resources.files("delta_gym") / "policies"
+    for name in ("residual_td3.zip", "residual_td3.json", "residual_td3_vecnormalize.pkl"):
+        shutil.copy(str(shipped / name), folder / name)
+    return folder / "residual_td3.zip"
+
+
+@pytest.fixture
+def stop_at_load(monkeypatch):
+    """The benchmark and the recorder stop (exit 2) where they would load the policy."""
+    import delta_gym.bench.compensation as compensation
+    from delta_gym.control import ResidualPolicyController
+
+    def stop(*args, **kwargs):
+        raise DeltaInputError("stopped where the policy loads")
+
+    monkeypatch.setattr(compensation, "run_compensation_benchmark", stop)
+    monkeypatch.setattr(ResidualPolicyController, "load", stop)
+
+
+@pytest.mark.parametrize("command", [["bench", "--quick", "--no-progress"], ["record", "--steps", "3"]])
+def test_a_policy_from_elsewhere_warns_once(command, fixtures, stop_at_load, capsys):
+    from delta_gym.cli.common import trusted_policy_folders
+
+    elsewhere = _copy_shipped_policy(fixtures / "downloads")
+    code, lines = run([*command, "--policy", str(elsewhere)], capsys)
+    assert code == 2 and len(lines) == 2, lines
+    assert lines[0].startswith(f"delta-gym {command[0]}: warning: --policy {elsewhere}"), lines[0]
+    assert "can run code" in lines[0] and "--trust" in lines[0]
+    assert "stopped where the policy loads" in lines[1]
+    code, lines = run([*command, "--policy", str(elsewhere), "--trust"], capsys)
+    assert code == 2 and len(lines) == 1 and "warning" not in lines[0], lines
+    for trusted in (_copy_shipped_policy(fixtures / "runs" / "mine"), _copy_shipped_policy(fixtures / "logs" / "sac")):
+        code, lines = run([*command, "--policy", str(trusted)], capsys)
+        assert code == 2 and len(lines) == 1 and "warning" not in lines[0], lines
+    shipped = trusted_policy_folders()[0] / "residual_td3.zip"
+    code, lines = run([*command, "--policy", str(shipped)], capsys)
+    assert code == 2 and len(lines) == 1 and "warning" not in lines[0], lines
+
+
+def test_the_docs_say_policy_files_can_run_code():
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    for page in ("training.md", "benchmark.md"):
+        text = " ".join((docs / page).read_text().split())
+        assert "can run code" in text and "--trust" in text, page

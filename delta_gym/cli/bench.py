@@ -19,8 +19,10 @@ from delta_gym.cli.args import (
 from delta_gym.cli.common import (
     add_out,
     add_params,
+    add_trust,
     check_outputs,
     params_of,
+    warn_untrusted_policy,
     write_json,
 )
 from delta_gym.errors import DeltaInputError
@@ -42,6 +44,7 @@ def _add_jobs(p: argparse.ArgumentParser) -> None:
 def cmd_bench(args: argparse.Namespace) -> int:
     """The compensation-quality benchmark over every controller."""
     out = check_outputs(args)
+    warn_untrusted_policy(args)
     from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark
     from delta_gym.report.benchmark import benchmark_tables, write_benchmark
     from delta_gym.report.console import console, rich_progress
@@ -80,6 +83,7 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=positive_int, default=4, help="held-out episodes per speed class")
     p.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run")
     p.add_argument("--policy-only", action="store_true", help="score only the residual policies, no baselines")
+    add_trust(p)
     _add_jobs(p)
     p.add_argument("--no-progress", action="store_true")
     add_params(p)

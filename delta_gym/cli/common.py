@@ -58,3 +58,36 @@ def write_json(data: dict, json_path: str | None, console) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text + "\n")
     console.print(f"wrote {path}")
+
+
+def add_trust(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--trust", action="store_true", help="the --policy file is trusted: no warning that loading it can run code"
+    )
+
+
+def trusted_policy_folders() -> list[Path]:
+    """Where policies need no warning: the package's own ``policies/``, and the current directory's
+    ``runs/`` and ``logs/`` (the run folders of ``delta-gym train`` and ``rl_zoo3.train``)."""
+    from importlib import resources
+
+    package = Path(str(resources.files("delta_gym") / "policies"))
+    return [package.resolve(), (Path.cwd() / "runs").resolve(), (Path.cwd() / "logs").resolve()]
+
+
+def warn_untrusted_policy(args: argparse.Namespace) -> bool:
+    """One line on stderr when ``--policy`` is a file outside the trusted folders and ``--trust`` was
+    not given: a stable-baselines3 zip and a VecNormalize pickle can run code when loaded. Returns
+    whether it warned."""
+    policy = getattr(args, "policy", None)
+    if policy is None or getattr(args, "trust", False):
+        return False
+    path = Path(policy).resolve()
+    if any(path.is_relative_to(folder) for folder in trusted_policy_folders()):
+        return False
+    sys.stderr.write(
+        f"delta-gym {args.command}: warning: --policy {policy} is outside the shipped policies and your runs/ "
+        "and logs/; loading a policy (SB3 zip, VecNormalize pickle) can run code: use only files you trust "
+        "(--trust silences this)\n"
+    )
+    return True

@@ -16,6 +16,8 @@ from delta_gym.cli.args import (
 from delta_gym.cli.common import (
     DEFAULT_OUT_ROOT,
     add_params,
+    add_trust,
+    warn_untrusted_policy,
 )
 from delta_gym.errors import DeltaInputError
 
@@ -69,6 +71,7 @@ def cmd_record(args: argparse.Namespace) -> int:
     or an mp4 (tiny renderer, no display needed)."""
     out = Path(args.out) if args.out else DEFAULT_OUT_ROOT / "record" / f"{args.env}.gif"
     check_output_file(out, "--out")
+    warn_untrusted_policy(args)
     import gymnasium as gym
 
     import delta_gym  # noqa: F401
@@ -117,6 +120,7 @@ def add_record(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--policy", type=policy_file, default=None, help="policy zip or run folder (default: the zero residual)"
     )
+    add_trust(p)
     p.add_argument("--compensator", default="analytic", help="static compensator without --policy")
     p.add_argument("--seed", type=nonnegative_int, default=0)
     p.add_argument("--steps", type=positive_int, default=None, help="control steps (default: the whole episode)")
