@@ -13,6 +13,7 @@ through the lower layers and print, plot and write through ``delta_gym.report``.
 from __future__ import annotations
 
 import argparse
+import errno
 from collections.abc import Callable, Sequence
 
 from delta_gym.cli.args import Parser, one_line, print_error
@@ -26,6 +27,12 @@ from delta_gym.cli.train import add_fit_law, add_hyperparams, add_sweep, add_tra
 from delta_gym.errors import DeltaInputError
 
 __all__ = ["SUBCOMMANDS", "build_parser", "main"]
+
+#: OSErrors about a path itself (too long, missing, not a folder, a folder, not allowed): the user's
+#: input, so exit 2 with one line; other OSErrors stay internal errors.
+_PATH_ERRNOS = frozenset(
+    {errno.ENAMETOOLONG, errno.ENOENT, errno.ENOTDIR, errno.EISDIR, errno.EACCES, errno.EEXIST, errno.EROFS}
+)
 
 #: Parser builders, in the order of ``delta-gym --help``. Add new subcommands here.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
@@ -82,6 +89,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.debug:
             raise
         print_error(args.command, one_line(exc))
+        return 2
+    except OSError as exc:  # a path the user gave that the system refuses (too long, not a folder ...)
+        if args.debug or exc.errno not in _PATH_ERRNOS or not exc.filename:
+            if args.debug:
+                raise
+            print_error(args.command, f"{type(exc).__name__}: {one_line(exc)} (run with --debug for the traceback)")
+            return 1
+        print_error(args.command, f"{one_line(exc.filename)}: {exc.strerror}")
         return 2
     except KeyboardInterrupt:
         if args.debug:

@@ -116,6 +116,8 @@ def env_id(text: str) -> str:
 
 def _probe_directory(path: Path, flag: str) -> None:
     """Create ``path`` (with parents) and write a scratch file into it, or raise DeltaInputError."""
+    if "\x00" in str(path):
+        raise DeltaInputError(f"{flag} {str(path)!r} holds a NUL character")
     if path.exists() and not path.is_dir():
         raise DeltaInputError(f"{flag} {str(path)!r} exists and is not a directory")
     try:
@@ -139,6 +141,8 @@ def check_output_file(path: str | Path | None, flag: str) -> Path | None:
     if path is None or str(path) == "-":
         return None
     path = Path(path)
+    if "\x00" in str(path):
+        raise DeltaInputError(f"{flag} {str(path)!r} holds a NUL character")
     if path.is_dir():
         raise DeltaInputError(f"{flag} {str(path)!r} is a directory, not a file")
     _probe_directory(path.parent if str(path.parent) else Path("."), flag)

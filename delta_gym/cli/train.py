@@ -39,8 +39,8 @@ def _yaml_overrides(items: Sequence[str], flag: str = "--set") -> dict:
             raise DeltaInputError(f"{flag} expects KEY=VALUE, got {item!r}")
         try:
             parsed = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise DeltaInputError(f"{flag} {item}: the value is not valid YAML") from None
+        except (yaml.YAMLError, ValueError):  # ValueError: an integer of thousands of digits
+            raise DeltaInputError(f"{flag} {key}=...: the value is not valid YAML (or too large)") from None
         if flag == "--set":
             if key in NUMERIC_KEYS and isinstance(parsed, str):
                 try:
