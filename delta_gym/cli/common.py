@@ -83,6 +83,8 @@ def warn_untrusted_policy(args: argparse.Namespace) -> bool:
     if policy is None or getattr(args, "trust", False):
         return False
     path = Path(policy).resolve()
+    if path.is_dir() and (path / "controller.json").is_file():  # an exported controller: arrays and JSON
+        return False
     if any(path.is_relative_to(folder) for folder in trusted_policy_folders()):
         return False
     sys.stderr.write(
