@@ -25,28 +25,32 @@ def fixtures(tmp_path, monkeypatch):
     return tmp_path
 
 
+def _replace(monkeypatch, targets, error: Exception) -> None:
+    """Replace each ``(module, name)`` of ``targets`` by a function that raises ``error``."""
+
+    def replacement(*args, **kwargs):
+        raise error
+
+    for module, name in targets:
+        monkeypatch.setattr(module, name, replacement)
+
+
 @pytest.fixture
 def no_training(monkeypatch):
     """Fail the test if ``delta-gym train`` or ``sweep`` gets as far as training."""
     import delta_gym.training.sweep as sweep
     import delta_gym.training.train as train
 
-    def forbidden(*args, **kwargs):
-        raise AssertionError("the command started training before checking its arguments")
-
-    monkeypatch.setattr(train, "train", forbidden)
-    monkeypatch.setattr(train, "build", forbidden)
-    monkeypatch.setattr(sweep, "objective", forbidden)
+    targets = [(train, "train"), (train, "build"), (sweep, "objective")]
+    _replace(monkeypatch, targets, AssertionError("the command started training before checking its arguments"))
 
 
 @pytest.fixture
 def no_bench(monkeypatch):
     import delta_gym.bench.compensation as compensation
 
-    def forbidden(*args, **kwargs):
-        raise AssertionError("the benchmark started before checking its arguments")
-
-    monkeypatch.setattr(compensation, "run_compensation_benchmark", forbidden)
+    error = AssertionError("the benchmark started before checking its arguments")
+    _replace(monkeypatch, [(compensation, "run_compensation_benchmark")], error)
 
 
 # --- policy files ------------------------------------------------------------------------------
@@ -237,11 +241,8 @@ def stop_at_load(monkeypatch):
     import delta_gym.bench.compensation as compensation
     from delta_gym.control import ResidualPolicyController
 
-    def stop(*args, **kwargs):
-        raise DeltaInputError("stopped where the policy loads")
-
-    monkeypatch.setattr(compensation, "run_compensation_benchmark", stop)
-    monkeypatch.setattr(ResidualPolicyController, "load", stop)
+    targets = [(compensation, "run_compensation_benchmark"), (ResidualPolicyController, "load")]
+    _replace(monkeypatch, targets, DeltaInputError("stopped where the policy loads"))
 
 
 @pytest.mark.parametrize("command", [["bench", "--quick", "--no-progress"], ["record", "--steps", "3"]])
