@@ -272,3 +272,21 @@ def test_the_docs_say_policy_files_can_run_code():
     for page in ("training.md", "benchmark.md"):
         text = " ".join((docs / page).read_text().split())
         assert "can run code" in text and "--trust" in text, page
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["realtime", "--reply-timeout", "0", "--seconds", "0.1"], "--reply-timeout"),
+        (["realtime", "--watchdog", "-1", "--seconds", "0.1"], "--watchdog"),
+        (["export", "no such controller", "--out", "exported"], "CONTROLLER"),
+        (["bench-firmware", "--ticks", "10", "--controller", "."], "controller folder"),
+    ],
+)
+def test_the_firmware_commands_name_the_bad_argument(argv, fragment, tmp_path, monkeypatch, capsys):
+    from delta_gym.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and fragment in err[0], err

@@ -82,6 +82,13 @@ def cmd_realtime(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
 
+    for flag, value in (
+        ("--seconds", args.seconds),
+        ("--reply-timeout", args.reply_timeout),
+        ("--watchdog", args.watchdog),
+    ):
+        if not value > 0:
+            raise DeltaInputError(f"{flag} must be > 0 s, got {value:g}")
     result = run_realtime(
         args.seconds, args.miss_streak, args.seed, args.reply_timeout, args.watchdog, progress=started
     )
