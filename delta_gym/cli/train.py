@@ -20,7 +20,7 @@ from delta_gym.cli.common import (
     params_of,
 )
 from delta_gym.errors import DeltaInputError
-from delta_gym.training.hyperparams_file import ALGORITHMS
+from delta_gym.training.hyperparams_file import ALGORITHMS, RECIPES
 
 # --- train ---------------------------------------------------------------------------------------
 
@@ -81,6 +81,13 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     out_dir = check_output_dir(args.out or Path("runs") / f"{args.env}_{args.algo}_seed{args.seed}")
     overrides = _yaml_overrides(args.set)
+    hyperparams = args.hyperparams
+    if args.recipe:
+        if hyperparams:
+            raise DeltaInputError("give --recipe or --hyperparams, not both")
+        from delta_gym.training.hyperparams_file import hyperparams_path
+
+        hyperparams = hyperparams_path(args.algo, args.recipe)
     params = check_params_file(args)
     if params:  # a path: JSON-ready in the metadata, read by every env (also subprocess workers)
         overrides["env_kwargs"] = {**(overrides.get("env_kwargs") or {}), "params": params}
@@ -101,7 +108,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         args.checkpoint_freq,
         not args.no_progress,
         overrides,
-        args.hyperparams,
+        hyperparams,
     )
     print(f"saved to {out} (policy.zip, policy.json, vecnormalize.pkl, best_model.zip; TensorBoard: {out / 'tb'})")
     return 0
@@ -118,6 +125,9 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--n-envs", type=positive_int, default=None, help="override n_envs (>1: subprocess workers)")
     p.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_seed<seed>)")
     p.add_argument("--hyperparams", default=None, metavar="YML", help="zoo-format file (default: the shipped one)")
+    p.add_argument(
+        "--recipe", default=None, choices=list(RECIPES), help="a shipped recipe (asymmetric: SAC, privileged critic)"
+    )
     p.add_argument("--eval-freq", type=positive_int, default=10_000, help="steps between held-out evaluations")
     p.add_argument("--eval-episodes", type=positive_int, default=4)
     p.add_argument("--checkpoint-freq", type=positive_int, default=50_000)
@@ -134,7 +144,7 @@ def cmd_hyperparams(args: argparse.Namespace) -> int:
     """Print the shipped zoo-format hyperparameter file (or its path, for ``rl_zoo3 ... -conf``)."""
     from delta_gym.training.hyperparams_file import hyperparams_path
 
-    path = hyperparams_path(args.algo)
+    path = hyperparams_path(args.algo, args.recipe)
     print(path if args.path else path.read_text(), end="\n" if args.path else "")
     return 0
 
@@ -142,6 +152,7 @@ def cmd_hyperparams(args: argparse.Namespace) -> int:
 def add_hyperparams(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hyperparams", help="the shipped rl-zoo3-format hyperparameters (--path: the file's path)")
     p.add_argument("--algo", default="sac", choices=list(ALGORITHMS))
+    p.add_argument("--recipe", default=None, choices=list(RECIPES), help="a shipped recipe's file")
     p.add_argument("--path", action="store_true", help="print the file's path instead of its contents")
     p.set_defaults(func=cmd_hyperparams)
 

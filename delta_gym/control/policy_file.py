@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from delta_gym.envs.privileged import DEVICE_KEY
 from delta_gym.errors import DeltaInputError
 
 
@@ -72,6 +73,13 @@ class PolicyFile:
         return str(
             (self.metadata.get("env_kwargs") or {}).get("compensator", self.metadata.get("compensator", "analytic"))
         )
+
+    @property
+    def observation(self) -> str:
+        """``"flat"`` (a Box observation), or ``"asymmetric"``: trained on the Dict of
+        ``envs.privileged.PrivilegedObservation``, whose actor reads only its ``"device"`` key (then
+        ``obs_mean``/``obs_var`` are that key's statistics)."""
+        return str(self.metadata.get("observation", "flat"))
 
     @property
     def force_sensor(self) -> bool:
@@ -282,7 +290,12 @@ def load_policy(path: str | Path, require_normalization: bool = False) -> Policy
     try:
         with found.open("rb") as fh:
             vn = pickle.load(fh)  # noqa: S301 - a pickle runs code: load only trusted files (docs/training.md)
-        mean, var = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
+        rms = vn.obs_rms
+        if isinstance(rms, dict):  # a Dict observation (an asymmetric policy): the deployed actor's key
+            if DEVICE_KEY not in rms:
+                raise ValueError(f"it normalises a Dict observation without a {DEVICE_KEY!r} key")
+            rms = rms[DEVICE_KEY]
+        mean, var = rms.mean.copy(), rms.var.copy()
     except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError, TypeError, ValueError) as exc:
         raise DeltaInputError(f"not the VecNormalize statistics of a policy: {found} ({_one_line(exc)})") from None
     out.normalization_path = found

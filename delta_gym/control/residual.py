@@ -8,6 +8,7 @@ import numpy as np
 
 from delta_gym.control.base import CONTROLLER_ENV_KEYS
 from delta_gym.control.policy_file import load_policy
+from delta_gym.envs.privileged import DEVICE_KEY
 from delta_gym.firmware.dynamics_law import make_residual_law
 
 
@@ -18,6 +19,9 @@ class ResidualPolicyController:
     (VecNormalize's running statistics, clipped at +-10 as there), applied before ``predict``.
     ``residual_law`` (a law or its name) and ``env_kwargs`` are the rest of the device controller it
     was trained with (``control.base.CONTROLLER_ENV_KEYS``): ``load`` reads them from the metadata.
+    ``observation="asymmetric"`` (an ``training.asymmetric`` policy, from its metadata): the flat
+    observation is the Dict's ``"device"`` key (``obs_mean``/``obs_var`` are that key's statistics);
+    the other keys, which its actor does not read, are fed as zeros.
     """
 
     def __init__(
@@ -31,8 +35,11 @@ class ResidualPolicyController:
         force_sensor: bool = False,
         residual_law=None,
         env_kwargs: dict | None = None,
+        observation: str = "flat",
     ) -> None:
         self.model = model
+        self.observation = observation
+        self._dict_template = _dict_template(model) if observation == "asymmetric" else None
         self.compensator = compensator
         self.force_sensor = force_sensor
         self.residual_law = make_residual_law(residual_law)
@@ -53,7 +60,18 @@ class ResidualPolicyController:
         extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs}
         base = comp + (f"+{law}" if isinstance(law, str) else "")
         name = name or f"{base}+{policy.algo.upper()} residual" + (" (force sensor)" if sensor else "")
-        return cls(policy.model, comp, name, policy.obs_mean, policy.obs_var, policy.clip_obs, sensor, law, extras)
+        return cls(
+            policy.model,
+            comp,
+            name,
+            policy.obs_mean,
+            policy.obs_var,
+            policy.clip_obs,
+            sensor,
+            law,
+            extras,
+            policy.observation,
+        )
 
     def with_env_kwargs(self, env_kwargs: dict, name: str) -> ResidualPolicyController:
         """The same policy (model and normalisation shared, not reloaded) run with more
@@ -69,6 +87,7 @@ class ResidualPolicyController:
             self.force_sensor,
             self.residual_law,
             {**self.env_kwargs, **env_kwargs},
+            self.observation,
         )
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -76,9 +95,19 @@ class ResidualPolicyController:
         if self.obs_mean is not None:
             obs = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + 1e-8), -self.clip_obs, self.clip_obs)
             obs = obs.astype(np.float32)
+        if self._dict_template is not None:  # asymmetric: the actor reads the device key only
+            obs = {**self._dict_template, DEVICE_KEY: obs}
         action, _ = self.model.predict(obs, deterministic=True)
         return np.asarray(action, dtype=np.float32)
 
     def reset(self) -> None:
         if self.residual_law is not None:
             self.residual_law.reset()
+
+
+def _dict_template(model) -> dict:
+    """Zeros for every key of an asymmetric policy's Dict observation but the device key."""
+    space = model.observation_space
+    if not hasattr(space, "spaces") or DEVICE_KEY not in space.spaces:
+        raise ValueError(f"an asymmetric policy needs a Dict observation with a {DEVICE_KEY!r} key, got {space}")
+    return {k: np.zeros(s.shape, dtype=np.float32) for k, s in space.spaces.items() if k != DEVICE_KEY}

@@ -13,10 +13,12 @@ import math
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 
 from delta_gym.bench.compensation import run_episode
 from delta_gym.control.residual import ResidualPolicyController
+from delta_gym.envs.privileged import DEVICE_KEY
 from delta_gym.training.hyperparams_file import EVAL_SEED_BASE
 
 
@@ -124,11 +126,22 @@ class HapticMetrics(BaseCallback):
 
     def _controller(self, env) -> ResidualPolicyController:
         vn = self.model.get_vec_normalize_env()
-        mean = None if vn is None or not vn.norm_obs else vn.obs_rms.mean.copy()
-        var = None if vn is None or not vn.norm_obs else vn.obs_rms.var.copy()
+        asymmetric = isinstance(self.model.observation_space, spaces.Dict)
+        rms = None if vn is None or not vn.norm_obs else vn.obs_rms
+        if isinstance(rms, dict):  # an asymmetric policy: the actor's (device) key
+            rms = rms[DEVICE_KEY]
+        mean = None if rms is None else rms.mean.copy()
+        var = None if rms is None else rms.var.copy()
         clip = 10.0 if vn is None else float(vn.clip_obs)
         return ResidualPolicyController(
-            self.model, env.compensator_name, "current policy", mean, var, clip, env.force_sensor
+            self.model,
+            env.compensator_name,
+            "current policy",
+            mean,
+            var,
+            clip,
+            env.force_sensor,
+            observation="asymmetric" if asymmetric else "flat",
         )
 
     def evaluate(self) -> dict[str, float]:

@@ -20,6 +20,8 @@ from delta_gym.errors import DeltaInputError
 EVAL_SEED_BASE = 10_000
 #: Algorithms with a shipped hyperparameter file.
 ALGORITHMS = ("sac", "td3", "tqc")  # tqc: sb3-contrib's TQC (the [train] extra installs it)
+#: Shipped recipes beyond the per-algorithm files: name -> (algorithm, file stem).
+RECIPES = {"asymmetric": ("sac", "sac_asymmetric")}
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
 ZOO_KEYS = (
     "n_timesteps",
@@ -35,8 +37,16 @@ ZOO_KEYS = (
 )
 
 
-def hyperparams_path(algo: str) -> Path:
-    """Path of the shipped ``<algo>.yml`` (inside the installed package)."""
+def hyperparams_path(algo: str, recipe: str | None = None) -> Path:
+    """Path of the shipped ``<algo>.yml`` (inside the installed package), or of a recipe's file
+    (``RECIPES``: ``asymmetric`` is ``sac_asymmetric.yml``, for ``algo="sac"``)."""
+    if recipe is not None:
+        if recipe not in RECIPES:
+            raise DeltaInputError(f"no shipped recipe {recipe!r}; choose one of {tuple(RECIPES)}")
+        want, stem = RECIPES[recipe]
+        if algo != want:
+            raise DeltaInputError(f"the {recipe!r} recipe is for --algo {want}, got {algo!r}")
+        return Path(str(resources.files("delta_gym.training") / "hyperparams" / f"{stem}.yml"))
     if algo not in ALGORITHMS:
         raise DeltaInputError(f"no shipped hyperparameters for algo {algo!r}; choose one of {ALGORITHMS}")
     return Path(str(resources.files("delta_gym.training") / "hyperparams" / f"{algo}.yml"))

@@ -30,6 +30,7 @@ from delta_gym.training.callbacks import TrainingFailures, zero_last_layer
 from delta_gym.training.hyperparams_file import (
     EVAL_SEED_BASE,
     check_hyperparams,
+    import_object,
     literal_kwargs,
     load_hyperparams,
     named_objects,
@@ -88,6 +89,18 @@ def check_run_folder(out: str | Path, name: str = "out") -> Path:
     except OSError as exc:
         raise DeltaInputError(f"{name} {str(out)!r} cannot be created ({exc.strerror or exc})") from None
     return out
+
+
+def observation_kind(space: Any) -> str:
+    """``"asymmetric"`` for the Dict of ``envs.privileged.PrivilegedObservation`` (the deployed actor
+    reads its ``"device"`` key only), ``"flat"`` for a Box."""
+    from gymnasium import spaces
+
+    from delta_gym.envs.privileged import DEVICE_KEY
+
+    if isinstance(space, spaces.Dict) and DEVICE_KEY in space.spaces:
+        return "asymmetric"
+    return "flat"
 
 
 def _schedule(value: Any) -> Any:
@@ -180,6 +193,8 @@ def build(
         hp["train_freq"] = tuple(hp["train_freq"])
     hp["learning_rate"] = _schedule(hp.get("learning_rate", 3e-4))
     policy = hp.pop("policy", "MlpPolicy")
+    # a dotted name is a policy class (e.g. delta_gym.training.asymmetric.AsymmetricSACPolicy)
+    policy_obj = import_object(policy) if isinstance(policy, str) and "." in policy else policy
 
     vec_cls = SubprocVecEnv if subproc and n_envs > 1 else DummyVecEnv
     if vec_cls is SubprocVecEnv:  # a bad env fails here, in one line, not as the workers' tracebacks
@@ -197,7 +212,7 @@ def build(
         hp["action_noise"] = noise_cls(np.zeros(n_act), float(noise_std or 0.1) * np.ones(n_act))
     try:
         model = algorithms[algo](
-            policy, venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard_log, device="cpu", **hp
+            policy_obj, venv, seed=seed, verbose=verbose, tensorboard_log=tensorboard_log, device="cpu", **hp
         )
     except (TypeError, ValueError, AssertionError) as exc:  # SB3 checks some arguments with assert
         venv.close()
@@ -312,6 +327,7 @@ def train(
         "compensator": setup.env_kwargs.get("compensator", "analytic"),
         "env_kwargs": setup.env_kwargs,
         "normalize_obs": setup.normalize,
+        "observation": observation_kind(setup.venv.observation_space),
         "command": " ".join(sys.argv),
         "hyperparams": setup.hyperparams,
         "training_failures": failures.summary(),
