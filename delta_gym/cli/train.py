@@ -10,6 +10,7 @@ from delta_gym.cli.args import (
     check_output_dir,
     check_output_file,
     env_id,
+    finite_float,
     int_at_least,
     nonnegative_int,
     positive_int,
@@ -81,6 +82,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     out_dir = check_output_dir(args.out or Path("runs") / f"{args.env}_{args.algo}_seed{args.seed}")
     overrides = _yaml_overrides(args.set)
+    if args.max_minutes is not None and args.max_minutes <= 0:
+        raise DeltaInputError(f"--max-minutes must be > 0, got {args.max_minutes!r}")
     hyperparams = args.hyperparams
     if args.recipe:
         if hyperparams:
@@ -109,6 +112,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         not args.no_progress,
         overrides,
         hyperparams,
+        None if args.max_minutes is None else 60.0 * args.max_minutes,
     )
     print(f"saved to {out} (policy.zip, policy.json, vecnormalize.pkl, best_model.zip; TensorBoard: {out / 'tb'})")
     return 0
@@ -127,6 +131,12 @@ def add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--hyperparams", default=None, metavar="YML", help="zoo-format file (default: the shipped one)")
     p.add_argument(
         "--recipe", default=None, choices=list(RECIPES), help="a shipped recipe (asymmetric: SAC, privileged critic)"
+    )
+    p.add_argument(
+        "--max-minutes",
+        type=finite_float,
+        default=None,
+        help="stop learning after this wall time (the policy is saved)",
     )
     p.add_argument("--eval-freq", type=positive_int, default=10_000, help="steps between held-out evaluations")
     p.add_argument("--eval-episodes", type=positive_int, default=4)

@@ -248,8 +248,11 @@ def train(
     progress: bool = True,
     overrides: dict[str, Any] | None = None,
     hyperparams: str | Path | None = None,
+    max_wall_s: float | None = None,
 ) -> Path:
-    """Train and save (see the module docstring); returns the run folder."""
+    """Train and save (see the module docstring); returns the run folder. ``max_wall_s`` stops
+    learning after that much wall time (the policy is saved as at the end of a run, and
+    ``policy.json`` records ``stopped_at_wall_s`` and the steps reached)."""
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
     env_id = env_id.removeprefix("delta_gym:")
@@ -293,8 +296,20 @@ def train(
                     f.write(f"{self.num_timesteps},{time.perf_counter() - t0:.1f},{self.last_mean_reward:.3f}\n")
             return ok
 
+    class WallClock(BaseCallback):
+        """Stop learning once ``max_wall_s`` has passed (checked every step)."""
+
+        stopped = False
+
+        def _on_step(self) -> bool:
+            if max_wall_s is not None and time.perf_counter() - t0 > max_wall_s:
+                WallClock.stopped = True
+                return False
+            return True
+
     failures = TrainingFailures()
     callbacks = [
+        WallClock(),
         *setup.callbacks,
         failures,
         HeldOutEval(
@@ -320,7 +335,7 @@ def train(
     meta = {
         "env_id": env_id,
         "algo": algo,
-        "timesteps": setup.timesteps,
+        "timesteps": setup.timesteps if not WallClock.stopped else setup.model.num_timesteps,
         "seed": seed,
         "n_envs": setup.n_envs,
         "wall_time_s": round(wall, 1),
@@ -332,6 +347,8 @@ def train(
         "hyperparams": setup.hyperparams,
         "training_failures": failures.summary(),
     }
+    if WallClock.stopped:
+        meta.update(stopped_at_wall_s=max_wall_s, planned_timesteps=setup.timesteps)
     save_policy(setup.model, out / "policy.zip", meta, setup.venv if setup.normalize else None)
     setup.venv.close()
     eval_env.close()
