@@ -167,3 +167,14 @@ def _recipe():
 
 def _zero_init():
     return {"delta_gym.training.callbacks.ResidualZeroInit": {"log_std_init": -2.0}}
+
+
+def test_recipe_on_the_command_line(capsys):
+    from delta_gym.cli import main
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.training.hyperparams_file import hyperparams_path
+
+    assert main(["hyperparams", "--algo", "sac", "--recipe", "asymmetric", "--path"]) == 0
+    assert capsys.readouterr().out.strip().endswith("sac_asymmetric.yml")
+    with pytest.raises(DeltaInputError):
+        hyperparams_path("td3", "asymmetric")
