@@ -156,7 +156,9 @@ def _task_params(params: DeltaParams | None) -> dict:
     return {} if params is None else {"params": params}
 
 
-def static_section(controller, cfg, calibration=None, params=None) -> dict:
+def static_section(
+    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+) -> dict:
     """The static grid on the friction-free device, held by a stiff hand."""
     tp = _task_params(params)
     env = _env(
@@ -193,7 +195,13 @@ def static_section(controller, cfg, calibration=None, params=None) -> dict:
     return {"values": values, "ci95": ci}
 
 
-def free_section(controller, cfg, calibration=None, params=None, kind: str = "slow") -> dict:
+def free_section(
+    controller: Controller,
+    cfg: BenchConfig,
+    calibration: str | None = None,
+    params: DeltaParams | None = None,
+    kind: str = "slow",
+) -> dict:
     """Free-space reaches of one class: ``slow`` or ``fast`` (FreeSpaceTask's speeds) or one of EXTRA_FREE."""
     tp = _task_params(params)
     if kind in EXTRA_FREE:
@@ -214,7 +222,9 @@ def free_section(controller, cfg, calibration=None, params=None, kind: str = "sl
     return out
 
 
-def drift_section(controller, cfg, calibration=None, params=None) -> dict:
+def drift_section(
+    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+) -> dict:
     """The released handle's drift from rest at ``drift_points``."""
     tp = _task_params(params)
     env = _env(
@@ -237,7 +247,13 @@ def drift_section(controller, cfg, calibration=None, params=None) -> dict:
     }
 
 
-def wall_section(controller, cfg, calibration=None, params=None, name: str = "") -> dict:
+def wall_section(
+    controller: Controller,
+    cfg: BenchConfig,
+    calibration: str | None = None,
+    params: DeltaParams | None = None,
+    name: str = "",
+) -> dict:
     """RMS of the force error in contact with a wall: the floor (``name=""``) or one of EXTRA_WALLS."""
     kwargs, offset = EXTRA_WALLS[name] if name else FLOOR_WALL
     env = _env(
@@ -261,7 +277,9 @@ def wall_section(controller, cfg, calibration=None, params=None, name: str = "")
     }
 
 
-def letgo_section(controller, cfg, calibration=None, params=None) -> dict:
+def letgo_section(
+    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+) -> dict:
     """Mean handle speed (mm/s) from LETGO_SETTLE_S to LETGO_SETTLE_S + 1 s after the operator lets go
     mid-reach: a transparent device leaves a released handle where it comes to rest."""
     tp = _task_params(params)
@@ -284,7 +302,13 @@ def letgo_section(controller, cfg, calibration=None, params=None) -> dict:
     }
 
 
-def zwidth_section(controller, cfg, calibration=None, params=None, damping_nspm: float = 0.0) -> dict:
+def zwidth_section(
+    controller: Controller,
+    cfg: BenchConfig,
+    calibration: str | None = None,
+    params: DeltaParams | None = None,
+    damping_nspm: float = 0.0,
+) -> dict:
     """Z-width at one wall damping; its interval is the bisection's bracket (the stiffest wall that
     held and the first that buzzed), not a bootstrap: one tapping episode per stiffness."""
     key = f"zwidth_b{damping_nspm:g}_npm"
