@@ -152,6 +152,11 @@ def _env(controller: Controller, calibration: str | None, params: DeltaParams | 
     return DeltaHapticEnv(**kwargs, **common)
 
 
+def _one_metric(key: str, value: float, statistic: stats.Statistic, *samples) -> dict:
+    """A section's result of one metric: its value and its bootstrap interval over ``samples``."""
+    return {"values": {key: value}, "ci95": {key: stats.bootstrap_ci(key, statistic, *map(np.asarray, samples))}}
+
+
 def _task_params(params: DeltaParams | None) -> dict:
     return {} if params is None else {"params": params}
 
@@ -241,10 +246,7 @@ def drift_section(
         r = run_episode(env, controller, seed=cfg.seed_base)
         drifts.append(1e3 * np.linalg.norm(r["handle_pos_m"][-1] - p) / max(r["time_s"][-1], 1e-9))
     env.close()
-    return {
-        "values": {"drift_mmps": float(np.mean(drifts))},
-        "ci95": {"drift_mmps": stats.bootstrap_ci("drift_mmps", stats.mean, np.array(drifts))},
-    }
+    return _one_metric("drift_mmps", float(np.mean(drifts)), stats.mean, drifts)
 
 
 def wall_section(
@@ -266,15 +268,9 @@ def wall_section(
         steps.append(r["contact_steps"].sum())
     env.close()
     key = f"wall_{name + '_' if name else ''}rms_n"
-    total_sq, total_steps = 0.0, 0.0
-    for s, c in zip(sq, steps, strict=True):
-        total_sq += s
-        total_steps += c
-    value = float(math.sqrt(total_sq / total_steps)) if total_steps else float("nan")
-    return {
-        "values": {key: value},
-        "ci95": {key: stats.bootstrap_ci(key, stats.pooled_rms, np.array(sq), np.array(steps))},
-    }
+    total_steps = sum(steps)
+    value = float(math.sqrt(sum(sq) / total_steps)) if total_steps else float("nan")
+    return _one_metric(key, value, stats.pooled_rms, sq, steps)
 
 
 def letgo_section(
@@ -296,10 +292,7 @@ def letgo_section(
             continue
         speeds.append(1e3 * float(np.linalg.norm(r["handle_vel_mps"][window], axis=1).mean()))
     env.close()
-    return {
-        "values": {"letgo_drift_mmps": float(np.mean(speeds))},
-        "ci95": {"letgo_drift_mmps": stats.bootstrap_ci("letgo_drift_mmps", stats.mean, np.array(speeds))},
-    }
+    return _one_metric("letgo_drift_mmps", float(np.mean(speeds)), stats.mean, speeds)
 
 
 def zwidth_section(
