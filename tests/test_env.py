@@ -606,6 +606,36 @@ def test_mix_env_lets_go_and_changes_operators():
         env.close()
 
 
+def test_release_speed_scale_sets_the_cost_of_a_moving_released_handle():
+    """After a let-go the step's cost is (speed / release_speed_scale_mps)^2: a quarter of the scale
+    costs 16 times as much, on the same episode (the cap lifted)."""
+    from delta_gym.operator.tasks import MixTask
+
+    costs = {}
+    for scale in (0.02, 0.005):
+        task = MixTask(weights={"free": 1.0}, let_go_probability=1.0, let_go_s=(0.2, 0.2))
+        env = DeltaHapticEnv(
+            task=task, episode_s=0.6, release_speed_scale_mps=scale, action_penalty=0.0, max_step_cost=1e9
+        )
+        try:
+            env.reset(seed=3)
+            out = []
+            for _ in range(40):
+                _, reward, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+                if info["released"]:
+                    out.append(-reward)
+            costs[scale] = np.array(out[2:])  # whole control steps after the release
+        finally:
+            env.close()
+    assert (costs[0.02] > 1e-6).all()  # the released handle coasts on
+    assert np.allclose(costs[0.005], 16.0 * costs[0.02], rtol=1e-9)
+
+
+def test_release_speed_scale_must_be_positive():
+    with pytest.raises(DeltaInputError, match="release_speed_scale_mps"):
+        DeltaHapticEnv(release_speed_scale_mps=0.0)
+
+
 def test_mix_env_is_registered_and_passes_check_env():
     env = _make("DeltaHapticMix-v0")
     try:

@@ -81,7 +81,8 @@ class DeltaHapticEnv(gym.Env):
         episode_s: length of the operator motion drawn per episode; the env truncates itself after
             ``max_episode_steps = round(episode_s * control_hz)`` steps (the ids register no fixed limit).
         residual_limit_nm: torque of a full-scale action (N m at each disk).
-        force_scale_n, action_penalty, failure_penalty, max_step_cost: the reward (``reward.Reward``).
+        force_scale_n, action_penalty, failure_penalty, max_step_cost, release_speed_scale_mps: the
+            reward (``reward.Reward``).
         randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
         force_sensor: add the measured hand force to the observation.
         force_sensor_model: what that sensor reads of the true force (``device.force_sensor``): None or
@@ -131,6 +132,7 @@ class DeltaHapticEnv(gym.Env):
         action_penalty: float = 0.01,
         failure_penalty: float = 100.0,
         max_step_cost: float = 10.0,
+        release_speed_scale_mps: float = 0.02,
         randomize: bool = False,
         force_sensor: bool = False,
         force_sensor_model: str | dict | ForceSensorModel | None = None,
@@ -185,7 +187,7 @@ class DeltaHapticEnv(gym.Env):
         self.max_episode_steps = max(1, int(round(self.episode_s * control_hz)))
         self._elapsed_steps = 0
         self.residual_limit_nm = check_nonnegative(residual_limit_nm, "residual_limit_nm")
-        self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost)
+        self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost, release_speed_scale_mps)
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         gate = as_gate(contact_gate)

@@ -45,6 +45,7 @@ class Reward:
             ("action_penalty", check_nonnegative),
             ("failure_penalty", check_nonnegative),
             ("max_step_cost", check_positive),
+            ("release_speed_scale_mps", check_positive),
         ):
             object.__setattr__(self, name, check(getattr(self, name), name))
 
