@@ -144,6 +144,16 @@ def test_recipe_trains_and_the_loader_feeds_the_flat_device_observation(tmp_path
         assert np.allclose(ctrl.act(flat), expected, atol=1e-6)
         r = run_episode(env, ctrl, seed=11, steps=5)
         assert r["failed"] is None and np.isfinite(r["total_torque_nm"]).all()
+        # it leaves the simulator: the exported actor (numpy, no torch) acts as the policy
+        from delta_gym.control.export import export_controller
+        from delta_gym.firmware import load_controller
+
+        export_controller(ctrl, tmp_path / "exported")
+        fw = load_controller(tmp_path / "exported")
+        assert fw.kind == "network" and fw.observation_size == 27
+        for _ in range(20):
+            flat, *_ = env.step(ctrl.act(flat))
+            assert np.allclose(fw.act(flat), ctrl.act(flat) * fw.residual_limit_nm, atol=1e-5)
     finally:
         env.close()
         wrapped.close()

@@ -42,7 +42,8 @@ def _linear_layers(modules) -> tuple[list[np.ndarray], list[np.ndarray], str]:
 def policy_network(controller: ResidualPolicyController) -> Network:
     """The deterministic actor of an SB3 policy, with its normalisation, as plain arrays."""
     actor = getattr(controller.model.policy, "actor", None)
-    if actor is None or type(actor.features_extractor).__name__ != "FlattenExtractor":
+    # An asymmetric actor's DeviceExtractor flattens the device key, which is the flat observation.
+    if actor is None or type(actor.features_extractor).__name__ not in ("FlattenExtractor", "DeviceExtractor"):
         raise DeltaInputError("only SB3 actors on flat observations (SAC, TQC, TD3) export")
     if hasattr(actor, "latent_pi"):  # SAC / TQC: tanh(mu(latent_pi(x)))
         weights, biases, hidden = _linear_layers(actor.latent_pi)
