@@ -25,6 +25,7 @@ RECIPES = {
     "asymmetric": ("sac", "sac_asymmetric"),
     "asymmetric-law": ("sac", "sac_asymmetric_law"),
     "asymmetric-free": ("sac", "sac_asymmetric_free"),
+    "sensorless": ("sac", "sac_sensorless"),
     "forcesensor-mix": ("sac", "sac_forcesensor_mix"),
     "forcesensor-free": ("sac", "sac_forcesensor_free"),
 }
