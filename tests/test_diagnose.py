@@ -29,3 +29,18 @@ def test_diagnose_a_baseline_on_training_seeds(capsys):
     assert 0.0 <= drift < 1.0  # the exact statics leave a released handle where it is
     with pytest.raises(DeltaInputError, match="unknown sections"):
         mod.main(["exact", "--sections", "slow,bogus"])
+
+
+def test_diagnose_with_another_operator(capsys):
+    """A heavy arm with a firm grip is felt through a static compensator: slow reaches feel
+    different from the default operator's, on the same seeds."""
+    mod = _module()
+    felt = {}
+    for arm in (None, "firm"):
+        argv = ["exact", "--sections", "slow", "--episodes", "1"] + ([] if arm is None else ["--arm", arm])
+        assert mod.main(argv) == 0
+        line = capsys.readouterr().out.strip().splitlines()[-1]
+        felt[arm] = json.loads(line[line.index("{") : line.index("}") + 1])["slow"]
+    assert felt["firm"] != felt[None] and felt["firm"] > 0
+    with pytest.raises(DeltaInputError, match="mass_kg"):
+        mod.main(["exact", "--sections", "slow", "--arm", "{mass_kg: -1}"])

@@ -128,7 +128,8 @@ def test_recipe_trains_and_the_loader_feeds_the_flat_device_observation(tmp_path
     assert meta["observation"] == "asymmetric" and meta["env_kwargs"]["observer"] is True
     ctrl = ResidualPolicyController.load(out)
     assert ctrl.observation == "asymmetric" and ctrl.obs_mean.shape == (27,)
-    assert ctrl.name == "analytic+SAC residual (asymmetric critic)" and ctrl.env_kwargs == {"observer": True}
+    assert ctrl.name == "analytic+SAC residual (sensorless, asymmetric critic)"
+    assert ctrl.env_kwargs == {"observer": True}
     assert ctrl.model.policy.actor.mu.weight.abs().max() > 0  # trained past the zero init
     with (out / "vecnormalize.pkl").open("rb") as fh:
         vn = pickle.load(fh)

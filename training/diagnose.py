@@ -6,9 +6,12 @@ benchmark.
     python training/diagnose.py fitted          # or exact, analytic, calibrated: a baseline of the benchmark
     python training/diagnose.py delta_gym/policies/residual_sac_forcesensor.zip \\
         --gated "{contact_gate: {observe: false}, hand_gate: true, soft_boundary: true}"
+    python training/diagnose.py fitted --arm firm      # free space with another operator
 
 A run folder means its final policy. ``--gated`` adds device-controller options to the policy's own;
-``--compensator`` replaces its static compensator. 4 episodes per free-space class, 8 let-go episodes.
+``--compensator`` replaces its static compensator; ``--arm`` runs the free-space classes with another
+operator: ``firm`` or ``relaxed`` (the corners of the Mix world's operator ranges, ``ARMS``) or a YAML
+mapping of ``ArmParams`` fields. 4 episodes per free-space class, 8 let-go episodes.
 """
 
 from __future__ import annotations
@@ -27,6 +30,24 @@ BASELINES = {
     "calibrated": "calibrated",
 }
 SECTIONS = ("slow", "fast", "long", "flick", "drift", "letgo", "wall")
+#: Operators at the corners of the Mix world's ranges (``operator.hand.ARM_RANGES``): a heavy arm
+#: with a firm grip, and a light one with a relaxed grip.
+ARMS = {
+    "firm": {
+        "mass_kg": 1.2,
+        "damping_nspm": 12.0,
+        "stiffness_npm": 250.0,
+        "grip_stiffness_npm": 1500.0,
+        "grip_damping_nspm": 12.0,
+    },
+    "relaxed": {
+        "mass_kg": 0.4,
+        "damping_nspm": 4.0,
+        "stiffness_npm": 90.0,
+        "grip_stiffness_npm": 250.0,
+        "grip_damping_nspm": 2.5,
+    },
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gated", default="", metavar="YAML", help="device-controller options added to the policy's")
     parser.add_argument("--compensator", default=None, help="the policy's static compensator instead of its own")
     parser.add_argument("--episodes", type=int, default=4, help="episodes per free-space class")
+    parser.add_argument("--arm", default=None, help=f"the free-space operator: one of {tuple(ARMS)} or a YAML mapping")
     args = parser.parse_args(argv)
 
     import yaml
@@ -45,10 +67,16 @@ def main(argv: list[str] | None = None) -> int:
     from delta_gym.bench.config import BenchConfig
     from delta_gym.control.residual import ResidualPolicyController
     from delta_gym.errors import DeltaInputError
+    from delta_gym.model.config import as_config
+    from delta_gym.operator.hand import ArmParams
 
     unknown = set(args.sections.split(",")) - set(SECTIONS)
     if unknown:
         raise DeltaInputError(f"unknown sections {sorted(unknown)}; choose from {SECTIONS}")
+    arm = None
+    if args.arm is not None:
+        spec = ARMS.get(args.arm) or yaml.safe_load(args.arm)
+        arm = as_config(spec if isinstance(spec, dict) else args.arm, ArmParams, "arm")  # else a file
     cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=8, episodes=args.episodes, wall_episodes=2)
     if args.what in BASELINES:
         ctrl = next(c for c in default_controllers() if c.name.startswith(BASELINES[args.what]))
@@ -61,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for name in args.sections.split(","):
         if name in ("slow", "fast", "long", "flick"):
-            result, key = S.free_section(ctrl, cfg, kind=name), f"free_{name}_rms_n"
+            result, key = S.free_section(ctrl, cfg, kind=name, arm=arm), f"free_{name}_rms_n"
         elif name == "drift":
             result, key = S.drift_section(ctrl, cfg), "drift_mmps"
         elif name == "letgo":

@@ -206,15 +206,18 @@ def free_section(
     calibration: str | None = None,
     params: DeltaParams | None = None,
     kind: str = "slow",
+    arm: ArmParams | None = None,
 ) -> dict:
-    """Free-space reaches of one class: ``slow`` or ``fast`` (FreeSpaceTask's speeds) or one of EXTRA_FREE."""
+    """Free-space reaches of one class: ``slow`` or ``fast`` (FreeSpaceTask's speeds) or one of EXTRA_FREE;
+    ``arm``: another operator than the env's default."""
     tp = _task_params(params)
     if kind in EXTRA_FREE:
         kwargs, offset = EXTRA_FREE[kind]
         task = FreeSpaceTask(**kwargs, **tp)
     else:
         task, offset = FreeSpaceTask(speed=kind, **tp), 0
-    env = _env(controller, calibration, params, task=task, episode_s=cfg.episode_s)
+    extra = {} if arm is None else {"arm": arm}
+    env = _env(controller, calibration, params, task=task, episode_s=cfg.episode_s, **extra)
     rolls = [run_episode(env, controller, cfg.seed_base + offset + k) for k in range(cfg.episodes)]
     env.close()
     prefix = f"free_{kind}"
