@@ -45,7 +45,7 @@ def test_every_benchmark_controller_exports_and_loads(exported):
         assert fw.compensator == ctrl.compensator and fw.force_sensor == ctrl.force_sensor
         assert fw.act(np.zeros(fw.observation_size, dtype=np.float32)).shape == (3,)
     assert sorted(set(kinds.values())) == ["feedforward", "law", "network", "static"]
-    assert sum(k == "network" for k in kinds.values()) == 4
+    assert sum(k == "network" for k in kinds.values()) == 5
 
 
 def _recorded_observations(ctrl, steps: int) -> np.ndarray:
@@ -65,7 +65,13 @@ def _recorded_observations(ctrl, steps: int) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    "name", ["analytic+SAC residual", "analytic+SAC residual (force sensor)", "analytic+TD3 residual"]
+    "name",
+    [
+        "analytic+SAC residual",
+        "analytic+SAC residual (force sensor)",
+        "calibrated+SAC residual (sensorless, asymmetric critic)",
+        "analytic+TD3 residual",
+    ],
 )
 def test_exported_network_matches_the_policy_on_recorded_observations(exported, name):
     pytest.importorskip("onnxruntime")
