@@ -6,7 +6,8 @@
 # flicks, long reaches, weights 0.5 / 0.25 / 0.25) on the nominal operator and device, with a release
 # of the handle in 40 % of the episodes. After a release the step's cost is the handle's speed over
 # 5 mm/s, squared (the env's default is 20 mm/s): at that scale a released handle that creeps at
-# 10 mm/s costs more than any force error of a held one, and the policy learns to leave it still.
+# 10 mm/s costs 4 per step, far more than a held hand's squared force error (0.1-0.3 N^2), and the
+# policy learns to leave it still.
 # The residual adds to the calibrated compensator, behind the device's gates: the contact gate (kept
 # out of the observation), the soft boundary, and a hand gate that starts every episode released,
 # releases when the virtual force sensor's estimate stays below 0.4 N for 86 ms and does not read
