@@ -194,18 +194,15 @@ def test_recipe_on_the_command_line(capsys):
 @pytest.mark.parametrize("recipe", ["asymmetric", "asymmetric-law", "asymmetric-free", "sensorless"])
 def test_every_asymmetric_recipe_builds_its_env(recipe):
     """Each recipe's entries name env options the env takes and a wrapper that wraps it."""
-    import importlib
-
     import gymnasium as gym
     import yaml
 
-    from delta_gym.training.hyperparams_file import hyperparams_path
+    from delta_gym.training.hyperparams_file import hyperparams_path, import_object
 
     path = hyperparams_path("sac", recipe)
     for env_id in (k for k in yaml.safe_load(path.read_text()) if not k.startswith("delta_gym:")):
         hp = load_hyperparams("sac", env_id, path)
-        module, _, name = hp["env_wrapper"].rpartition(".")
-        env = getattr(importlib.import_module(module), name)(gym.make(env_id, **hp["env_kwargs"]).unwrapped)
+        env = import_object(hp["env_wrapper"])(gym.make(env_id, **hp["env_kwargs"]).unwrapped)
         try:
             obs, _ = env.reset(seed=0)
             assert set(obs) == {DEVICE_KEY, PRIVILEGED_KEY}

@@ -31,23 +31,8 @@ BASELINES = {
 }
 SECTIONS = ("slow", "fast", "long", "flick", "drift", "letgo", "wall")
 #: Operators at the corners of the Mix world's ranges (``operator.hand.ARM_RANGES``): a heavy arm
-#: with a firm grip, and a light one with a relaxed grip.
-ARMS = {
-    "firm": {
-        "mass_kg": 1.2,
-        "damping_nspm": 12.0,
-        "stiffness_npm": 250.0,
-        "grip_stiffness_npm": 1500.0,
-        "grip_damping_nspm": 12.0,
-    },
-    "relaxed": {
-        "mass_kg": 0.4,
-        "damping_nspm": 4.0,
-        "stiffness_npm": 90.0,
-        "grip_stiffness_npm": 250.0,
-        "grip_damping_nspm": 2.5,
-    },
-}
+#: with a firm grip (every upper end), and a light one with a relaxed grip (every lower end).
+ARMS = {"firm": 1, "relaxed": 0}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,14 +53,15 @@ def main(argv: list[str] | None = None) -> int:
     from delta_gym.control.residual import ResidualPolicyController
     from delta_gym.errors import DeltaInputError
     from delta_gym.model.config import as_config
-    from delta_gym.operator.hand import ArmParams
+    from delta_gym.operator.hand import ARM_RANGES, ArmParams
 
     unknown = set(args.sections.split(",")) - set(SECTIONS)
     if unknown:
         raise DeltaInputError(f"unknown sections {sorted(unknown)}; choose from {SECTIONS}")
     arm = None
     if args.arm is not None:
-        spec = ARMS.get(args.arm) or yaml.safe_load(args.arm)
+        corner = ARMS.get(args.arm)
+        spec = yaml.safe_load(args.arm) if corner is None else {k: r[corner] for k, r in ARM_RANGES.items()}
         arm = as_config(spec if isinstance(spec, dict) else args.arm, ArmParams, "arm")  # else a file
     cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=8, episodes=args.episodes, wall_episodes=2)
     if args.what in BASELINES:

@@ -64,11 +64,11 @@ class ResidualPolicyController:
         law = kwargs.get("residual_law")
         extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs}
         base = comp + (f"+{law}" if isinstance(law, str) else "")
-        tag = (
-            " (force sensor)"
-            if sensor
-            else (" (sensorless, asymmetric critic)" if policy.observation == "asymmetric" else "")
-        )
+        tag = ""
+        if sensor:
+            tag = " (force sensor)"
+        elif policy.observation == "asymmetric":
+            tag = " (sensorless, asymmetric critic)"
         name = name or f"{base}+{policy.algo.upper()} residual{tag}"
         return cls(
             policy.model,
