@@ -10,6 +10,7 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.logger import Logger  # noqa: E402
 
 from delta_gym.training.callbacks import HapticMetrics, ResidualZeroInit  # noqa: E402
+from delta_gym.training.hyperparams_file import hyperparams_path  # noqa: E402
 from delta_gym.training.train import build, load_hyperparams  # noqa: E402
 
 SMALL = {"learning_starts": 1000, "buffer_size": 2000, "batch_size": 32, "env_kwargs": {"episode_s": 0.5}}
@@ -82,3 +83,20 @@ def test_haptic_metrics_reach_tensorboard(tmp_path):
     events.Reload()
     assert {"haptic/felt_force_rms_n", "haptic/failures", "haptic/drift_mmps"} <= set(events.Tags()["scalars"])
     assert [e.step for e in events.Scalars("haptic/felt_force_rms_n")] == [20, 40]
+
+
+def test_haptic_metrics_stack_the_observations_of_a_frame_stacked_policy():
+    # The evaluation builds its own env; a policy trained on stacked (and normalised) observations must
+    # be fed the same stack there, also with the asymmetric Dict observation.
+    hp = load_hyperparams("sac", "DeltaHapticMix-v0", hyperparams_path("sac", recipe="sensorless"))
+    hp.update(SMALL, frame_stack=3)
+    hp["env_kwargs"] = {**hp["env_kwargs"], "episode_s": 0.5}
+    hp["callback"] = [{"delta_gym.training.callbacks.HapticMetrics": {"eval_freq": 20, "n_episodes": 1, "wall": False}}]
+    setup = build("DeltaHapticMix-v0", "sac", hp, seed=0, n_envs=1, timesteps=20, subproc=False)
+    try:
+        (metrics,) = setup.callbacks
+        setup.model.learn(20, callback=setup.callbacks)
+        assert np.isfinite(metrics.last["felt_force_rms_n"]) and metrics.last["felt_force_rms_n"] > 0
+        assert metrics._controller(metrics._make("task")).frame_stack == 3
+    finally:
+        setup.venv.close()

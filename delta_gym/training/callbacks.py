@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecFrameStack, unwrap_vec_wrapper
 
 from delta_gym.bench.compensation import run_episode
 from delta_gym.control.residual import ResidualPolicyController
@@ -71,6 +72,13 @@ def _env_kwargs_of(training_env: Any) -> dict[str, Any]:
     except (AttributeError, Exception):  # not a delta_gym env
         return {}
     return {k: v for k, v in dict(kwargs).items() if k not in ("render_mode",)}
+
+
+def _frame_stack_of(training_env: Any) -> int:
+    """How many observations the policy reads at once: the n_stack of a VecFrameStack among the
+    training env's wrappers, else 1."""
+    stack = unwrap_vec_wrapper(training_env, VecFrameStack)
+    return 1 if stack is None else int(stack.stacked_obs.n_stack)
 
 
 class HapticMetrics(BaseCallback):
@@ -142,6 +150,7 @@ class HapticMetrics(BaseCallback):
             clip,
             env.force_sensor,
             observation="asymmetric" if asymmetric else "flat",
+            frame_stack=_frame_stack_of(self.training_env),
         )
 
     def evaluate(self) -> dict[str, float]:
