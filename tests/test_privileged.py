@@ -1,5 +1,6 @@
 """Privileged learning: the Dict observation, the asymmetric SAC policy, its training and its loader."""
 
+import importlib.util
 import json
 import pickle
 
@@ -158,6 +159,46 @@ def test_recipe_trains_and_the_loader_feeds_the_flat_device_observation(tmp_path
     finally:
         env.close()
         wrapped.close()
+
+
+def test_a_frame_stacked_asymmetric_policy_trains_and_leaves_the_simulator_with_its_history(tmp_path):
+    from delta_gym.control.export import export_controller
+    from delta_gym.firmware import load_controller
+
+    out = train(
+        "DeltaHaptic-v0",
+        "sac",
+        timesteps=300,
+        seed=0,
+        out=tmp_path / "run",
+        overrides={**SMALL, "env_kwargs": ENV_KW, "callback": [_zero_init()], "frame_stack": 3},
+        hyperparams=_recipe(),
+        **QUICK,
+    )
+    ctrl = ResidualPolicyController.load(out)
+    assert ctrl.frame_stack == 3 and ctrl.obs_mean.shape == (3 * 27,)
+    assert ctrl.model.policy.actor.mu.weight.abs().max() > 0
+    export_controller(ctrl, tmp_path / "exported")
+    fw = load_controller(tmp_path / "exported")
+    assert fw.frame_stack == 3 and fw.observation_size == 27
+    runtimes = [fw]
+    if importlib.util.find_spec("onnxruntime") is not None:
+        runtimes.append(load_controller(tmp_path / "exported", "onnxruntime"))
+    env = DeltaHapticEnv(**ENV_KW)
+    try:
+        flat, _ = env.reset(seed=7)
+        for c in (ctrl, *runtimes):
+            c.reset()
+        actions = []
+        for _ in range(20):
+            action = ctrl.act(flat)
+            for runtime in runtimes:
+                assert np.allclose(runtime.act(flat), action * fw.residual_limit_nm, atol=1e-5), runtime.backend
+            actions.append(action)
+            flat, *_ = env.step(action)
+        assert np.ptp(np.asarray(actions), axis=0).max() > 0  # the history moves the action
+    finally:
+        env.close()
 
 
 def test_zero_init_zeroes_the_asymmetric_actor():

@@ -136,7 +136,12 @@ def controller_spec(controller: Controller) -> dict:
             "compensator": kwargs.pop("compensator"),
             "force_sensor": bool(kwargs.pop("force_sensor")),
             "env_kwargs": _json_option(kwargs),
-            "observation": {"size": layout.size, "dtype": "float32", "fields": fields},
+            "observation": {
+                "size": layout.size,
+                "dtype": "float32",
+                "fields": fields,
+                "frame_stack": int(getattr(controller, "frame_stack", 1)),
+            },
             "action": {"residual_limit_nm": env.residual_limit_nm, "range": [-1.0, 1.0]},
             "rates": {"control_hz": env.control_hz, "physics_hz": env.physics_hz},
             "law": law_spec(law),
@@ -152,8 +157,9 @@ def export_controller(controller: Controller, folder: str | Path, onnx: bool = T
     """Write ``controller`` as a controller folder (``firmware.controller_file``); the files written."""
     spec = controller_spec(controller)
     network = policy_network(controller) if isinstance(controller, ResidualPolicyController) else None
-    if network is not None and network.input_size != spec["observation"]["size"]:
+    stacked = spec["observation"]["size"] * spec["observation"]["frame_stack"]
+    if network is not None and network.input_size != stacked:
         raise DeltaInputError(
-            f"the network takes {network.input_size} inputs, its env's observation has {spec['observation']['size']}"
+            f"the network takes {network.input_size} inputs, its env's observation history has {stacked}"
         )
     return write_controller(folder, spec, network, onnx=onnx)

@@ -10,6 +10,7 @@ from delta_gym.control.base import CONTROLLER_ENV_KEYS
 from delta_gym.control.policy_file import load_policy
 from delta_gym.envs.privileged import DEVICE_KEY
 from delta_gym.firmware.dynamics_law import make_residual_law
+from delta_gym.firmware.history import ObservationStack
 
 
 class ResidualPolicyController:
@@ -118,28 +119,6 @@ class ResidualPolicyController:
         self._history.reset()
         if self.residual_law is not None:
             self.residual_law.reset()
-
-
-class ObservationStack:
-    """The last ``n`` observations, oldest first, zeros before an episode's first: how SB3's
-    ``VecFrameStack`` stacks them in training, so a stacked policy reads the same off the device."""
-
-    def __init__(self, n: int) -> None:
-        self.n = int(n)
-        self._stack: np.ndarray | None = None
-
-    def reset(self) -> None:
-        """A new episode: the next ``push`` starts from zeros."""
-        self._stack = None
-
-    def push(self, obs: np.ndarray) -> np.ndarray:
-        """Add ``obs`` and return a copy of the stack."""
-        d = obs.shape[-1]
-        if self._stack is None:
-            self._stack = np.zeros(self.n * d, dtype=np.float32)
-        self._stack[:-d] = self._stack[d:]
-        self._stack[-d:] = obs
-        return self._stack.copy()
 
 
 def _dict_template(model) -> dict:

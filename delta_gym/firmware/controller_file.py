@@ -5,8 +5,9 @@ A folder written by ``delta-gym export`` (``control.export``) holds:
 - ``controller.json``: the format and version, the controller's name and kind (``network``, ``law``
   or ``static``), its base compensator, force sensor and device-controller options (the gates, the
   soft boundary, the observer: ``env_kwargs``), the observation layout it reads (each field's
-  slice, unit, scale and bound), the action's scale (``residual_limit_nm``), the rates, and for a
-  ``law`` its parameters (``IdentifiedDynamicsLaw``'s dynamics and gains), for a ``feedforward``
+  slice, unit, scale and bound, and ``frame_stack``: how many of the last observations the network
+  reads, oldest first, zeros before an episode's first), the action's scale (``residual_limit_nm``),
+  the rates, and for a ``law`` its parameters (``IdentifiedDynamicsLaw``'s dynamics and gains), for a ``feedforward``
   (a practitioner's friction and inertia feed-forward at the control rate) its model;
 - ``network.npz`` (a ``network``): the observation normalisation (``obs_mean``, ``obs_std``) and
   each layer's ``w<k>`` (in x out) and ``b<k>``, float32 but the normalisation's float64; loads with
@@ -15,7 +16,8 @@ A folder written by ``delta-gym export`` (``control.export``) holds:
   normalisation and torque scale included, for ONNX runtimes.
 
 ``load_controller`` reads a folder into a ``FirmwareController`` on numpy alone (or onnxruntime):
-``reset()``, and ``act(observation) -> residual torque (N m)`` at the control rate. Nothing here
+``reset()``, and ``act(observation) -> residual torque (N m)`` at the control rate (a stacked network's
+history is kept inside). Nothing here
 imports torch, and no file is unpickled.
 """
 
@@ -30,6 +32,7 @@ import numpy as np
 
 from delta_gym.errors import DeltaInputError
 from delta_gym.firmware.dynamics_law import IdentifiedDynamicsLaw
+from delta_gym.firmware.history import ObservationStack
 from delta_gym.model.dynamics import LumpedDynamics
 
 FORMAT = "delta_gym.controller"
@@ -120,6 +123,14 @@ class FirmwareController:
         self.env_kwargs = dict(spec.get("env_kwargs") or {})
         self.residual_limit_nm = float(spec["action"]["residual_limit_nm"])
         self.observation_size = int(spec["observation"]["size"])
+        self.frame_stack = int(spec["observation"].get("frame_stack", 1))
+        if self.frame_stack < 1:
+            raise DeltaInputError(f"frame_stack must be at least 1, got {self.frame_stack}")
+        if network is not None and network.input_size != self.observation_size * self.frame_stack:
+            raise DeltaInputError(
+                f"the network takes {network.input_size} inputs, not {self.frame_stack} x {self.observation_size}"
+            )
+        self._history = ObservationStack(self.frame_stack)
         self.residual_law = _law(spec.get("law"))
         self._feedforward = _Feedforward(spec) if self.kind == "feedforward" else None
         self._session = None
@@ -130,27 +141,35 @@ class FirmwareController:
         self._zero = np.zeros(3, dtype=np.float32)
 
     def reset(self) -> None:
+        """A new episode: the law's state and the observation history start afresh."""
+        self._history.reset()
         if self.residual_law is not None:
             self.residual_law.reset()
 
+    def _network_input(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float32)
+        return self._history.push(obs) if self.frame_stack > 1 else obs
+
     def action(self, observation: np.ndarray) -> np.ndarray:
-        """The residual as an action in [-1, 1]^3 (what an env's ``step`` takes)."""
+        """The residual as an action in [-1, 1]^3 (what an env's ``step`` takes); one call per control
+        step (a stacked network's history advances)."""
         if self._feedforward is not None:
             return self._feedforward.action(observation)
         if self.network is None:
             return self._zero.copy()
         if self._session is not None:
-            obs = np.asarray(observation, dtype=np.float32).reshape(1, -1)
-            torque = self._session.run(None, {"observation": obs})[0][0]
-            return (torque / np.float32(self.residual_limit_nm)).astype(np.float32)
-        return self.network.forward(observation)
+            return (self._onnx_torque(observation) / np.float32(self.residual_limit_nm)).astype(np.float32)
+        return self.network.forward(self._network_input(observation))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """The residual torque (N m) of one control step."""
         if self._session is not None:
-            obs = np.asarray(observation, dtype=np.float32).reshape(1, -1)
-            return self._session.run(None, {"observation": obs})[0][0]
+            return self._onnx_torque(observation)
         return self.action(observation) * np.float32(self.residual_limit_nm)
+
+    def _onnx_torque(self, observation: np.ndarray) -> np.ndarray:
+        obs = self._network_input(observation).reshape(1, -1)
+        return self._session.run(None, {"observation": obs})[0][0]
 
 
 class _Feedforward:

@@ -119,7 +119,8 @@ def distill(
 
     import delta_gym  # noqa: F401  (registers the ids)
     from delta_gym.control.policy_file import load_policy, save_policy
-    from delta_gym.control.residual import ObservationStack, ResidualPolicyController
+    from delta_gym.control.residual import ResidualPolicyController
+    from delta_gym.firmware.history import ObservationStack
 
     t0 = time.perf_counter()
     out = Path(out)
