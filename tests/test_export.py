@@ -45,7 +45,7 @@ def test_every_benchmark_controller_exports_and_loads(exported):
         assert fw.compensator == ctrl.compensator and fw.force_sensor == ctrl.force_sensor
         assert fw.act(np.zeros(fw.observation_size, dtype=np.float32)).shape == (3,)
     assert sorted(set(kinds.values())) == ["feedforward", "law", "network", "static"]
-    assert sum(k == "network" for k in kinds.values()) == 5
+    assert sum(k == "network" for k in kinds.values()) == 6
 
 
 def _recorded_observations(ctrl, steps: int) -> np.ndarray:
@@ -70,6 +70,7 @@ def _recorded_observations(ctrl, steps: int) -> np.ndarray:
         "analytic+SAC residual",
         "analytic+SAC residual (force sensor)",
         "calibrated+SAC residual (sensorless, asymmetric critic)",
+        "calibrated+SAC residual (sensorless, history 4)",
         "analytic+TD3 residual",
     ],
 )
@@ -78,6 +79,7 @@ def test_exported_network_matches_the_policy_on_recorded_observations(exported, 
     ctrl, folder = exported[name]
     obs = _recorded_observations(ctrl, PARITY_STEPS)
     limit = load_controller(folder).residual_limit_nm
+    ctrl.reset()  # a stacked policy's history starts from zeros, as a freshly loaded folder's
     original = np.array([ctrl.act(o) for o in obs], dtype=np.float64) * limit
     for backend in ("numpy", "onnxruntime"):
         fw = load_controller(folder, backend)

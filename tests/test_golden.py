@@ -18,7 +18,8 @@ identified-dynamics row moved behind the contact gate at the gains chosen on the
 law and the gated force-sensor residual joined; the fitted law's contact gate widened to 30 / 80 mm
 and it got its push gate; then every metric got its 95 % interval (``ci95``) and every row its
 ``neural_network`` flag, no value moving; then the sensorless residual joined (the file regenerated:
-the rows without a network moved by ~1e-13 relative, this machine's last bits).
+the rows without a network moved by ~1e-13 relative, this machine's last bits); then the sensorless
+residual with a history of 4 observations joined (regenerated again: no other row moved).
 """
 
 import dataclasses

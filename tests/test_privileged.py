@@ -232,7 +232,9 @@ def test_recipe_on_the_command_line(capsys):
         hyperparams_path("td3", "asymmetric")
 
 
-@pytest.mark.parametrize("recipe", ["asymmetric", "asymmetric-law", "asymmetric-free", "sensorless"])
+@pytest.mark.parametrize(
+    "recipe", ["asymmetric", "asymmetric-law", "asymmetric-free", "sensorless", "sensorless-robust"]
+)
 def test_every_asymmetric_recipe_builds_its_env(recipe):
     """Each recipe's entries name env options the env takes and a wrapper that wraps it."""
     import gymnasium as gym
@@ -250,3 +252,24 @@ def test_every_asymmetric_recipe_builds_its_env(recipe):
             env.step(np.zeros(3, dtype=np.float32))
         finally:
             env.close()
+
+
+@pytest.mark.parametrize(
+    "recipe,policy",
+    [("sensorless", "residual_sac_sensorless"), ("sensorless-robust", "residual_sac_sensorless_robust")],
+)
+def test_a_shipped_policy_was_trained_by_its_recipe(recipe, policy):
+    """The recipe file says how the shipped policy was trained: its metadata matches it key by key."""
+    from importlib import resources
+
+    from delta_gym.training.hyperparams_file import hyperparams_path
+
+    hp = load_hyperparams("sac", "DeltaHapticMix-v0", hyperparams_path("sac", recipe))
+    meta = json.loads((resources.files("delta_gym") / "policies" / f"{policy}.json").read_text())
+    assert meta["env_kwargs"] == hp["env_kwargs"]
+    assert meta["frame_stack"] == hp.get("frame_stack", 1)
+    assert (meta["timesteps"], meta["n_envs"]) == (hp["n_timesteps"], hp["n_envs"])
+    for key, value in meta["hyperparams"].items():
+        if key == "policy_kwargs":
+            value = {k: v for k, v in value.items() if k != "use_sde"}  # SB3 adds it
+        assert hp[key] == value, key

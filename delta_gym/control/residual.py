@@ -69,7 +69,13 @@ class ResidualPolicyController:
         if sensor:
             tag = " (force sensor)"
         elif policy.observation == "asymmetric":
-            tag = " (sensorless, asymmetric critic)"
+            # a history's length says more than the critic (every asymmetric policy has one) and keeps
+            # the name short enough for the benchmark's tables
+            tag = (
+                f" (sensorless, history {policy.frame_stack})"
+                if policy.frame_stack > 1
+                else " (sensorless, asymmetric critic)"
+            )
         name = name or f"{base}+{policy.algo.upper()} residual{tag}"
         return cls(
             policy.model,

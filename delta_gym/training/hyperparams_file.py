@@ -26,6 +26,7 @@ RECIPES = {
     "asymmetric-law": ("sac", "sac_asymmetric_law"),
     "asymmetric-free": ("sac", "sac_asymmetric_free"),
     "sensorless": ("sac", "sac_sensorless"),
+    "sensorless-robust": ("sac", "sac_sensorless_robust"),
     "forcesensor-mix": ("sac", "sac_forcesensor_mix"),
     "forcesensor-free": ("sac", "sac_forcesensor_free"),
 }
