@@ -7,8 +7,8 @@ A folder written by ``delta-gym export`` (``control.export``) holds:
   soft boundary, the observer: ``env_kwargs``), the observation layout it reads (each field's
   slice, unit, scale and bound, and ``frame_stack``: how many of the last observations the network
   reads, oldest first, zeros before an episode's first), the action's scale (``residual_limit_nm``),
-  the rates, and for a ``law`` its parameters (``IdentifiedDynamicsLaw``'s dynamics and gains), for a ``feedforward``
-  (a practitioner's friction and inertia feed-forward at the control rate) its model;
+  the rates, and for a ``law`` its parameters (``IdentifiedDynamicsLaw``'s dynamics and gains), for
+  a ``feedforward`` (a practitioner's friction and inertia feed-forward at the control rate) its model;
 - ``network.npz`` (a ``network``): the observation normalisation (``obs_mean``, ``obs_std``) and
   each layer's ``w<k>`` (in x out) and ``b<k>``, float32 but the normalisation's float64; loads with
   ``allow_pickle=False``;
@@ -17,8 +17,7 @@ A folder written by ``delta-gym export`` (``control.export``) holds:
 
 ``load_controller`` reads a folder into a ``FirmwareController`` on numpy alone (or onnxruntime):
 ``reset()``, and ``act(observation) -> residual torque (N m)`` at the control rate (a stacked network's
-history is kept inside). Nothing here
-imports torch, and no file is unpickled.
+history is kept inside). Nothing here imports torch, and no file is unpickled.
 """
 
 from __future__ import annotations
