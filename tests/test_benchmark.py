@@ -214,6 +214,8 @@ def test_plots_share_one_colour_per_controller(tmp_path):
     colors = rb.controller_colors([r["controller"] for r in results])
     assert len(set(colors.values())) == len(colors)  # one colour each
     assert colors == rb.controller_colors([r["controller"] for r in results])
+    shipped = [c.name for c in benchmark.default_controllers()]  # a default run: one colour each
+    assert len(set(rb.controller_colors(shipped).values())) == len(shipped)
     captured = {}
     real_savefig = matplotlib.figure.Figure.savefig
 

@@ -57,7 +57,20 @@ KNOWN_COLORS = {
     "exact-statics": "black",
     "calibrated+feedforward": "tab:green",
 }
-EXTRA_COLORS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+EXTRA_COLORS = (
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "navy",
+    "gold",
+    "teal",
+    "magenta",
+    "lime",
+    "maroon",
+)
 BOUND = "exact-statics"
 
 
