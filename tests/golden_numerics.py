@@ -73,10 +73,7 @@ def _run_one(out: str, perturb_seed: int | None, numpy_networks: bool = False) -
         def by_numpy(self, observation):
             if id(self.model) not in nets:
                 nets[id(self.model)] = policy_network(self)
-            obs = np.asarray(observation, dtype=np.float32)
-            if self.frame_stack > 1:  # the history the controller keeps for a stacked policy
-                obs = self._history.push(obs)
-            return nets[id(self.model)].forward(obs)
+            return nets[id(self.model)].forward(self._history.push(observation))  # the controller's history
 
         ResidualPolicyController.act = by_numpy
     Path(out).write_text(json.dumps(run_compensation_benchmark(golden_config())))

@@ -12,6 +12,7 @@ import pytest
 
 from delta_gym.errors import DeltaInputError
 from delta_gym.firmware import load_controller
+from delta_gym.firmware.controller_file import write_controller
 
 pytest.importorskip("stable_baselines3")
 
@@ -154,3 +155,22 @@ def test_a_broken_folder_is_a_clear_error(tmp_path, exported):
     (tmp_path / "network.npz").write_bytes(b"not arrays")
     with pytest.raises(DeltaInputError, match="plain arrays"):
         load_controller(tmp_path)
+
+
+def test_a_network_that_does_not_fit_its_observation_history_is_a_clear_error(tmp_path, exported):
+    _, folder = exported["calibrated+SAC residual (sensorless, history 4)"]
+    spec = json.loads((folder / "controller.json").read_text())
+    assert spec["observation"]["frame_stack"] == 4
+    network = load_controller(folder).network
+    for frame_stack in (1, 0):
+        bad = {**spec, "observation": {**spec["observation"], "frame_stack": frame_stack}}
+        with pytest.raises(DeltaInputError, match="frame_stack|observation history"):
+            write_controller(tmp_path / f"fs{frame_stack}", bad, network, onnx=False)
+        assert not (tmp_path / f"fs{frame_stack}").exists()  # nothing written
+    (tmp_path / "edited").mkdir()
+    for name in ("controller.json", "network.npz"):
+        (tmp_path / "edited" / name).write_bytes((folder / name).read_bytes())
+    edited = {**spec, "observation": {**spec["observation"], "frame_stack": 2}}
+    (tmp_path / "edited" / "controller.json").write_text(json.dumps(edited))
+    with pytest.raises(DeltaInputError, match="observation history has 2 x 27"):
+        load_controller(tmp_path / "edited")

@@ -157,9 +157,4 @@ def export_controller(controller: Controller, folder: str | Path, onnx: bool = T
     """Write ``controller`` as a controller folder (``firmware.controller_file``); the files written."""
     spec = controller_spec(controller)
     network = policy_network(controller) if isinstance(controller, ResidualPolicyController) else None
-    stacked = spec["observation"]["size"] * spec["observation"]["frame_stack"]
-    if network is not None and network.input_size != stacked:
-        raise DeltaInputError(
-            f"the network takes {network.input_size} inputs, its env's observation history has {stacked}"
-        )
     return write_controller(folder, spec, network, onnx=onnx)

@@ -110,9 +110,7 @@ class ResidualPolicyController:
         )
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float32)
-        if self.frame_stack > 1:
-            obs = self._history.push(obs)
+        obs = self._history.push(observation)
         if self.obs_mean is not None:
             obs = np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + 1e-8), -self.clip_obs, self.clip_obs)
             obs = obs.astype(np.float32)

@@ -122,13 +122,7 @@ class FirmwareController:
         self.env_kwargs = dict(spec.get("env_kwargs") or {})
         self.residual_limit_nm = float(spec["action"]["residual_limit_nm"])
         self.observation_size = int(spec["observation"]["size"])
-        self.frame_stack = int(spec["observation"].get("frame_stack", 1))
-        if self.frame_stack < 1:
-            raise DeltaInputError(f"frame_stack must be at least 1, got {self.frame_stack}")
-        if network is not None and network.input_size != self.observation_size * self.frame_stack:
-            raise DeltaInputError(
-                f"the network takes {network.input_size} inputs, not {self.frame_stack} x {self.observation_size}"
-            )
+        self.frame_stack = _check_network_input(spec, network)
         self._history = ObservationStack(self.frame_stack)
         self.residual_law = _law(spec.get("law"))
         self._feedforward = _Feedforward(spec) if self.kind == "feedforward" else None
@@ -145,10 +139,6 @@ class FirmwareController:
         if self.residual_law is not None:
             self.residual_law.reset()
 
-    def _network_input(self, observation: np.ndarray) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float32)
-        return self._history.push(obs) if self.frame_stack > 1 else obs
-
     def action(self, observation: np.ndarray) -> np.ndarray:
         """The residual as an action in [-1, 1]^3 (what an env's ``step`` takes); one call per control
         step (a stacked network's history advances)."""
@@ -158,7 +148,7 @@ class FirmwareController:
             return self._zero.copy()
         if self._session is not None:
             return (self._onnx_torque(observation) / np.float32(self.residual_limit_nm)).astype(np.float32)
-        return self.network.forward(self._network_input(observation))
+        return self.network.forward(self._history.push(observation))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """The residual torque (N m) of one control step."""
@@ -167,8 +157,21 @@ class FirmwareController:
         return self.action(observation) * np.float32(self.residual_limit_nm)
 
     def _onnx_torque(self, observation: np.ndarray) -> np.ndarray:
-        obs = self._network_input(observation).reshape(1, -1)
+        obs = self._history.push(observation).reshape(1, -1)
         return self._session.run(None, {"observation": obs})[0][0]
+
+
+def _check_network_input(spec: dict, network: Network | None) -> int:
+    """The spec's ``frame_stack`` (default 1), checked against the network's input size."""
+    size = int(spec["observation"]["size"])
+    frame_stack = int(spec["observation"].get("frame_stack", 1))
+    if frame_stack < 1:
+        raise DeltaInputError(f"frame_stack must be at least 1, got {frame_stack}")
+    if network is not None and network.input_size != size * frame_stack:
+        raise DeltaInputError(
+            f"the network takes {network.input_size} inputs, its observation history has {frame_stack} x {size}"
+        )
+    return frame_stack
 
 
 class _Feedforward:
@@ -228,9 +231,10 @@ def write_controller(folder: str | Path, spec: dict, network: Network | None = N
     out = Path(folder)
     if out.exists() and not out.is_dir():
         raise DeltaInputError(f"--out {out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
     if spec.get("kind") not in KINDS:
         raise DeltaInputError(f"controller kind must be one of {KINDS}, got {spec.get('kind')!r}")
+    _check_network_input(spec, network)
+    out.mkdir(parents=True, exist_ok=True)
     spec = {"format": FORMAT, "version": VERSION, **spec}
     files = [out / SPEC_FILE]
     if network is not None:

@@ -18,7 +18,10 @@ class ObservationStack:
         self._stack = None
 
     def push(self, obs: np.ndarray) -> np.ndarray:
-        """Add ``obs`` and return a copy of the stack."""
+        """Add ``obs`` and return a copy of the stack (for ``n`` = 1, ``obs`` itself as float32)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        if self.n == 1:
+            return obs
         d = obs.shape[-1]
         if self._stack is None:
             self._stack = np.zeros(self.n * d, dtype=np.float32)
