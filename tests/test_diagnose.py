@@ -44,3 +44,26 @@ def test_diagnose_with_another_operator(capsys):
     assert felt["firm"] != felt[None] and felt["firm"] > 0
     with pytest.raises(DeltaInputError, match="mass_kg"):
         mod.main(["exact", "--sections", "slow", "--arm", "{mass_kg: -1}"])
+
+
+def test_felt_force_by_speed_splits_the_error():
+    """The bands partition the control steps and the squared error; each band's RMS is its own."""
+    import numpy as np
+
+    from delta_gym.bench.sections import felt_force_by_speed
+
+    still = {"force_error_rms_n": np.array([0.3, 0.4]), "handle_vel_mps": np.zeros((2, 3))}
+    moving = {"force_error_rms_n": np.array([1.0, 1.0]), "handle_vel_mps": np.array([[0.2, 0.0, 0.0], [0.0, -0.3, 0.0]])}
+    bands = felt_force_by_speed([still, moving], (0.0, 0.005, 0.1, float("inf")))
+    assert [b["time_share"] for b in bands] == [0.5, 0.0, 0.5]
+    assert bands[0]["rms_n"] == pytest.approx(np.sqrt((0.09 + 0.16) / 2))
+    assert np.isnan(bands[1]["rms_n"]) and bands[1]["error_share"] == 0.0
+    assert bands[0]["error_share"] + bands[2]["error_share"] == pytest.approx(1.0)
+    assert bands[2]["error_share"] == pytest.approx(2.0 / 2.25)
+
+
+def test_diagnose_by_speed_prints_the_bands(capsys):
+    mod = _module()
+    assert mod.main(["exact", "--sections", "slow", "--episodes", "1", "--by-speed"]) == 0
+    out = capsys.readouterr().out
+    assert "by handle speed" in out and out.count("% of the squared error") == 5

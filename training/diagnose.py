@@ -7,11 +7,14 @@ benchmark.
     python training/diagnose.py delta_gym/policies/residual_sac_forcesensor.zip \\
         --gated "{contact_gate: {observe: false}, hand_gate: true, soft_boundary: true}"
     python training/diagnose.py fitted --arm firm      # free space with another operator
+    python training/diagnose.py exact --sections slow --by-speed    # where the force error is felt
 
 A run folder means its final policy. ``--gated`` adds device-controller options to the policy's own;
 ``--compensator`` replaces its static compensator; ``--arm`` runs the free-space classes with another
 operator: ``firm`` or ``relaxed`` (the corners of the Mix world's operator ranges, ``ARMS``) or a YAML
-mapping of ``ArmParams`` fields. 4 episodes per free-space class, 8 let-go episodes.
+mapping of ``ArmParams`` fields; ``--by-speed`` splits each free-space class's force error by the
+handle's speed (``bench.sections.felt_force_by_speed``). 4 episodes per free-space class, 8 let-go
+episodes.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--compensator", default=None, help="the policy's static compensator instead of its own")
     parser.add_argument("--episodes", type=int, default=4, help="episodes per free-space class")
     parser.add_argument("--arm", default=None, help=f"the free-space operator: one of {tuple(ARMS)} or a YAML mapping")
+    parser.add_argument("--by-speed", action="store_true", help="split free space's force error by handle speed")
     args = parser.parse_args(argv)
 
     import yaml
@@ -74,7 +78,16 @@ def main(argv: list[str] | None = None) -> int:
     out: dict[str, float] = {}
     t0 = time.perf_counter()
     for name in args.sections.split(","):
-        if name in ("slow", "fast", "long", "flick"):
+        if name in ("slow", "fast", "long", "flick") and args.by_speed:
+            rolls = S.free_rollouts(ctrl, cfg, kind=name, arm=arm)
+            print(f"{name}, by handle speed:")
+            for b in S.felt_force_by_speed(rolls):
+                print(
+                    f"  {1e3 * b['lo_mps']:5.0f}-{1e3 * b['hi_mps']:<5.0f} mm/s: {100 * b['time_share']:5.1f} % of the time,"
+                    f" RMS {b['rms_n']:.3f} N, {100 * b['error_share']:5.1f} % of the squared error"
+                )
+            result, key = S.free_scores(rolls, name), f"free_{name}_rms_n"
+        elif name in ("slow", "fast", "long", "flick"):
             result, key = S.free_section(ctrl, cfg, kind=name, arm=arm), f"free_{name}_rms_n"
         elif name == "drift":
             result, key = S.drift_section(ctrl, cfg), "drift_mmps"

@@ -210,16 +210,11 @@ def free_section(
 ) -> dict:
     """Free-space reaches of one class: ``slow`` or ``fast`` (FreeSpaceTask's speeds) or one of EXTRA_FREE;
     ``arm``: another operator than the env's default."""
-    tp = _task_params(params)
-    if kind in EXTRA_FREE:
-        kwargs, offset = EXTRA_FREE[kind]
-        task = FreeSpaceTask(**kwargs, **tp)
-    else:
-        task, offset = FreeSpaceTask(speed=kind, **tp), 0
-    extra = {} if arm is None else {"arm": arm}
-    env = _env(controller, calibration, params, task=task, episode_s=cfg.episode_s, **extra)
-    rolls = [run_episode(env, controller, cfg.seed_base + offset + k) for k in range(cfg.episodes)]
-    env.close()
+    return free_scores(free_rollouts(controller, cfg, calibration, params, kind, arm), kind)
+
+
+def free_scores(rolls: list[dict[str, np.ndarray]], kind: str) -> dict:
+    """``free_section``'s result from its episodes (``free_rollouts``)."""
     prefix = f"free_{kind}"
     out: dict = {
         "values": {f"{prefix}_{k}": v for k, v in _free_metrics(rolls).items()},
@@ -228,6 +223,59 @@ def free_section(
     if kind == "fast":
         out["series"] = {"time_s": rolls[0]["time_s"].tolist(), "felt_force_n": rolls[0]["felt_force_n"].tolist()}
     return out
+
+
+def free_rollouts(
+    controller: Controller,
+    cfg: BenchConfig,
+    calibration: str | None = None,
+    params: DeltaParams | None = None,
+    kind: str = "slow",
+    arm: ArmParams | None = None,
+) -> list[dict[str, np.ndarray]]:
+    """The episodes of ``free_section`` (``run_episode``'s arrays), for a closer look than its metrics."""
+    tp = _task_params(params)
+    if kind in EXTRA_FREE:
+        kwargs, offset = EXTRA_FREE[kind]
+        task = FreeSpaceTask(**kwargs, **tp)
+    else:
+        task, offset = FreeSpaceTask(speed=kind, **tp), 0
+    extra = {} if arm is None else {"arm": arm}
+    env = _env(controller, calibration, params, task=task, episode_s=cfg.episode_s, **extra)
+    try:
+        return [run_episode(env, controller, cfg.seed_base + offset + k) for k in range(cfg.episodes)]
+    finally:
+        env.close()
+
+
+#: Handle-speed bands of ``felt_force_by_speed`` (m/s): still (stiction holds it), breaking away or
+#: stopping, and moving.
+SPEED_EDGES_MPS = (0.0, 0.005, 0.02, 0.05, 0.1, math.inf)
+
+
+def felt_force_by_speed(
+    rollouts: list[dict[str, np.ndarray]], edges_mps: tuple[float, ...] = SPEED_EDGES_MPS
+) -> list[dict[str, float]]:
+    """Where free space's force error is felt: per band of handle speed, the share of the control
+    steps, the force error's RMS there (N) and the band's share of the squared error. On a device
+    with static friction a still handle holds whatever force the hand left on it."""
+    err = np.concatenate([r["force_error_rms_n"] for r in rollouts])
+    speed = np.concatenate([np.linalg.norm(r["handle_vel_mps"], axis=1) for r in rollouts])
+    total = float(np.sum(err**2))
+    bands = []
+    for lo, hi in zip(edges_mps[:-1], edges_mps[1:]):
+        m = (speed >= lo) & (speed < hi)
+        sq = float(np.sum(err[m] ** 2))
+        bands.append(
+            {
+                "lo_mps": lo,
+                "hi_mps": hi,
+                "time_share": float(m.mean()),
+                "rms_n": math.sqrt(sq / m.sum()) if m.any() else math.nan,
+                "error_share": sq / total if total > 0 else math.nan,
+            }
+        )
+    return bands
 
 
 def drift_section(
