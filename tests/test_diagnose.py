@@ -53,7 +53,8 @@ def test_felt_force_by_speed_splits_the_error():
     from delta_gym.bench.sections import felt_force_by_speed
 
     still = {"force_error_rms_n": np.array([0.3, 0.4]), "handle_vel_mps": np.zeros((2, 3))}
-    moving = {"force_error_rms_n": np.array([1.0, 1.0]), "handle_vel_mps": np.array([[0.2, 0.0, 0.0], [0.0, -0.3, 0.0]])}
+    fast_mps = np.array([[0.2, 0.0, 0.0], [0.0, -0.3, 0.0]])
+    moving = {"force_error_rms_n": np.array([1.0, 1.0]), "handle_vel_mps": fast_mps}
     bands = felt_force_by_speed([still, moving], (0.0, 0.005, 0.1, float("inf")))
     assert [b["time_share"] for b in bands] == [0.5, 0.0, 0.5]
     assert bands[0]["rms_n"] == pytest.approx(np.sqrt((0.09 + 0.16) / 2))

@@ -82,9 +82,10 @@ def main(argv: list[str] | None = None) -> int:
             rolls = S.free_rollouts(ctrl, cfg, kind=name, arm=arm)
             print(f"{name}, by handle speed:")
             for b in S.felt_force_by_speed(rolls):
+                band = f"{1e3 * b['lo_mps']:5.0f}-{1e3 * b['hi_mps']:<5.0f} mm/s"
                 print(
-                    f"  {1e3 * b['lo_mps']:5.0f}-{1e3 * b['hi_mps']:<5.0f} mm/s: {100 * b['time_share']:5.1f} % of the time,"
-                    f" RMS {b['rms_n']:.3f} N, {100 * b['error_share']:5.1f} % of the squared error"
+                    f"  {band}: {100 * b['time_share']:5.1f} % of the time, RMS {b['rms_n']:.3f} N,"
+                    f" {100 * b['error_share']:5.1f} % of the squared error"
                 )
             result, key = S.free_scores(rolls, name), f"free_{name}_rms_n"
         elif name in ("slow", "fast", "long", "flick"):

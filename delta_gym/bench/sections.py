@@ -263,7 +263,7 @@ def felt_force_by_speed(
     speed = np.concatenate([np.linalg.norm(r["handle_vel_mps"], axis=1) for r in rollouts])
     total = float(np.sum(err**2))
     bands = []
-    for lo, hi in zip(edges_mps[:-1], edges_mps[1:]):
+    for lo, hi in zip(edges_mps[:-1], edges_mps[1:], strict=True):
         m = (speed >= lo) & (speed < hi)
         sq = float(np.sum(err[m] ** 2))
         bands.append(
