@@ -19,7 +19,8 @@ law and the gated force-sensor residual joined; the fitted law's contact gate wi
 and it got its push gate; then every metric got its 95 % interval (``ci95``) and every row its
 ``neural_network`` flag, no value moving; then the sensorless residual joined (the file regenerated:
 the rows without a network moved by ~1e-13 relative, this machine's last bits); then the sensorless
-residual with a history of 4 observations joined (regenerated again: no other row moved).
+residual with a history of 4 observations joined (regenerated again: no other row moved); then the
+force-sensor residual with an asymmetric critic joined (regenerated again).
 """
 
 import dataclasses

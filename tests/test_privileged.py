@@ -233,7 +233,8 @@ def test_recipe_on_the_command_line(capsys):
 
 
 @pytest.mark.parametrize(
-    "recipe", ["asymmetric", "asymmetric-law", "asymmetric-free", "sensorless", "sensorless-robust"]
+    "recipe",
+    ["asymmetric", "asymmetric-law", "asymmetric-free", "sensorless", "sensorless-robust", "forcesensor-asymmetric"],
 )
 def test_every_asymmetric_recipe_builds_its_env(recipe):
     """Each recipe's entries name env options the env takes and a wrapper that wraps it."""
@@ -256,7 +257,11 @@ def test_every_asymmetric_recipe_builds_its_env(recipe):
 
 @pytest.mark.parametrize(
     "recipe,policy",
-    [("sensorless", "residual_sac_sensorless"), ("sensorless-robust", "residual_sac_sensorless_robust")],
+    [
+        ("sensorless", "residual_sac_sensorless"),
+        ("sensorless-robust", "residual_sac_sensorless_robust"),
+        ("forcesensor-asymmetric", "residual_sac_forcesensor_asymmetric"),
+    ],
 )
 def test_a_shipped_policy_was_trained_by_its_recipe(recipe, policy):
     """The recipe file says how the shipped policy was trained: its metadata matches it key by key."""

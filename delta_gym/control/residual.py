@@ -67,7 +67,7 @@ class ResidualPolicyController:
         base = comp + (f"+{law}" if isinstance(law, str) else "")
         tag = ""
         if sensor:
-            tag = " (force sensor)"
+            tag = " (force sensor, asymmetric critic)" if policy.observation == "asymmetric" else " (force sensor)"
         elif policy.observation == "asymmetric":
             # a history's length says more than the critic (every asymmetric policy has one) and keeps
             # the name short enough for the benchmark's tables

@@ -29,6 +29,7 @@ RECIPES = {
     "sensorless-robust": ("sac", "sac_sensorless_robust"),
     "forcesensor-mix": ("sac", "sac_forcesensor_mix"),
     "forcesensor-free": ("sac", "sac_forcesensor_free"),
+    "forcesensor-asymmetric": ("sac", "sac_forcesensor_asymmetric"),
 }
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
 ZOO_KEYS = (
