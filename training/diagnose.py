@@ -78,18 +78,17 @@ def main(argv: list[str] | None = None) -> int:
     out: dict[str, float] = {}
     t0 = time.perf_counter()
     for name in args.sections.split(","):
-        if name in ("slow", "fast", "long", "flick") and args.by_speed:
+        if name in ("slow", "fast", "long", "flick"):
             rolls = S.free_rollouts(ctrl, cfg, kind=name, arm=arm)
-            print(f"{name}, by handle speed:")
-            for b in S.felt_force_by_speed(rolls):
-                band = f"{1e3 * b['lo_mps']:5.0f}-{1e3 * b['hi_mps']:<5.0f} mm/s"
-                print(
-                    f"  {band}: {100 * b['time_share']:5.1f} % of the time, RMS {b['rms_n']:.3f} N,"
-                    f" {100 * b['error_share']:5.1f} % of the squared error"
-                )
+            if args.by_speed:
+                print(f"{name}, by handle speed:")
+                for b in S.felt_force_by_speed(rolls):
+                    band = f"{1e3 * b['lo_mps']:5.0f}-{1e3 * b['hi_mps']:<5.0f} mm/s"
+                    print(
+                        f"  {band}: {100 * b['time_share']:5.1f} % of the time, RMS {b['rms_n']:.3f} N,"
+                        f" {100 * b['error_share']:5.1f} % of the squared error"
+                    )
             result, key = S.free_scores(rolls, name), f"free_{name}_rms_n"
-        elif name in ("slow", "fast", "long", "flick"):
-            result, key = S.free_section(ctrl, cfg, kind=name, arm=arm), f"free_{name}_rms_n"
         elif name == "drift":
             result, key = S.drift_section(ctrl, cfg), "drift_mmps"
         elif name == "letgo":
