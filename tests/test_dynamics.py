@@ -87,6 +87,7 @@ def _state(f_des=(0.0, 0.0, 0.0), time_s=0.0, vel=(0.0, 0.0, 0.0)) -> SimpleName
         compensator_torque_nm=z,
         residual_torque_nm=z,
         hand_force_est_n=z,
+        hand_force_reading_n=z,
         law_torque_nm=z,
         command_torque_nm=z,
     )

@@ -8,8 +8,10 @@ benchmark.
         --gated "{contact_gate: {observe: false}, hand_gate: true, soft_boundary: true}"
     python training/diagnose.py fitted --arm firm      # free space with another operator
     python training/diagnose.py exact --sections slow --by-speed    # where the force error is felt
+    python training/diagnose.py force-feedback:8 --arm firm     # force feedback at another gain
 
-A run folder means its final policy. ``--gated`` adds device-controller options to the policy's own;
+A run folder means its final policy; ``force-feedback:G`` the benchmark's force feedback at gain G.
+``--gated`` adds device-controller options to the policy's own;
 ``--compensator`` replaces its static compensator; ``--arm`` runs the free-space classes with another
 operator: ``firm`` or ``relaxed`` (the corners of the Mix world's operator ranges, ``ARMS``) or a YAML
 mapping of ``ArmParams`` fields; ``--by-speed`` splits each free-space class's force error by the
@@ -40,7 +42,7 @@ ARMS = {"firm": 1, "relaxed": 0}
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", help=f"a policy zip or run folder, or one of {tuple(BASELINES)}")
+    parser.add_argument("what", help=f"a policy zip or run folder, force-feedback:GAIN, or one of {tuple(BASELINES)}")
     parser.add_argument("--sections", default="slow,fast,long,flick,drift,letgo", help=f"some of {SECTIONS}")
     parser.add_argument("--gated", default="", metavar="YAML", help="device-controller options added to the policy's")
     parser.add_argument("--compensator", default=None, help="the policy's static compensator instead of its own")
@@ -54,6 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     from delta_gym.bench import sections as S
     from delta_gym.bench.compensation import default_controllers
     from delta_gym.bench.config import BenchConfig
+    from delta_gym.control.force_feedback import ForceFeedbackController
     from delta_gym.control.residual import ResidualPolicyController
     from delta_gym.errors import DeltaInputError
     from delta_gym.model.config import as_config
@@ -70,6 +73,12 @@ def main(argv: list[str] | None = None) -> int:
     cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=8, episodes=args.episodes, wall_episodes=2)
     if args.what in BASELINES:
         ctrl = next(c for c in default_controllers() if c.name.startswith(BASELINES[args.what]))
+    elif args.what.startswith("force-feedback:"):
+        gain = args.what.removeprefix("force-feedback:")
+        try:
+            ctrl = ForceFeedbackController(gain=float(gain))
+        except ValueError as exc:
+            raise DeltaInputError(f"force-feedback:GAIN takes a number, got {gain!r}") from exc
     else:
         path = Path(args.what)
         ctrl = ResidualPolicyController.load(path, compensator=args.compensator)

@@ -50,6 +50,7 @@ from delta_gym.bench.zwidth import ZWidthConfig, tapped_wall_buzz_n
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController
 from delta_gym.control.exported import ExportedController
+from delta_gym.control.force_feedback import ForceFeedbackController
 from delta_gym.errors import DeltaInputError, check_positive
 from delta_gym.firmware.controller_file import is_controller_folder
 from delta_gym.model.params import DeltaParams
@@ -142,7 +143,8 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
     """none, analytic, calibrated, exact-statics, calibrated+feedforward (a hand-made friction and
     inertia feed-forward at the control rate), calibrated+identified dynamics (the identified inertia
     and friction fed forward at 1 kHz, behind the contact gate), analytic+fitted law (the structured
-    residual fitted on the Mix world) and the given policy or every shipped one, those of
+    residual fitted on the Mix world), calibrated+force feedback (the handle's force sensor fed back at
+    1 kHz) and the given policy or every shipped one, those of
     ``GATED_POLICIES`` also behind the gates (``policy_only``: the policies alone)."""
     ctrls: list[Controller] = (
         []
@@ -161,6 +163,7 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
         ctrls.append(FeedforwardController("calibrated"))
         ctrls.append(IdentifiedDynamicsController("calibrated", contact_gate=True))
         ctrls.append(FittedLawController())
+        ctrls.append(ForceFeedbackController())
     for path in [Path(policy)] if policy else shipped_policies():
         if is_controller_folder(path):  # an exported controller: numpy only
             ctrls.append(ExportedController.load(path))

@@ -21,6 +21,7 @@ from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
 from delta_gym.firmware.controller_file import NORM_EPS, Network, write_controller
 from delta_gym.firmware.dynamics_law import LAW_PARAMETERS, IdentifiedDynamicsLaw
+from delta_gym.firmware.force_feedback import ForceFeedbackLaw
 from delta_gym.model.params import DEFAULT_PARAMS
 
 
@@ -68,13 +69,15 @@ def policy_network(controller: ResidualPolicyController) -> Network:
 
 
 def law_spec(law) -> dict | None:
-    """An identified or fitted 1 kHz law's parameters, or None for no law."""
+    """A 1 kHz law's parameters (identified, fitted or force feedback), or None for no law."""
     if law is None:
         return None
-    if not isinstance(law, IdentifiedDynamicsLaw):
-        raise DeltaInputError(f"only IdentifiedDynamicsLaw exports its parameters, not {type(law).__name__}")
+    if not isinstance(law, IdentifiedDynamicsLaw | ForceFeedbackLaw):
+        raise DeltaInputError(f"only IdentifiedDynamicsLaw and ForceFeedbackLaw export, not {type(law).__name__}")
     if law.params != DEFAULT_PARAMS:
         raise DeltaInputError("a law exports on the paper's device only (its geometry is not in the folder)")
+    if isinstance(law, ForceFeedbackLaw):
+        return law.spec()
     params = {k: getattr(law, k) for k in LAW_PARAMETERS}
     params["gravity_delta"] = list(params["gravity_delta"])
     return {"type": "identified_dynamics", "dynamics": dataclasses.asdict(law.dynamics), "parameters": params}

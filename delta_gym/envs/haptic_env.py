@@ -194,6 +194,13 @@ class DeltaHapticEnv(gym.Env):
         hand = as_hand_gate(hand_gate)
         if hand is not None and not (force_sensor or observer):
             raise DeltaInputError("hand_gate needs force_sensor=True or observer=True to tell a held handle")
+        law = make_residual_law(residual_law, params)
+        for need, have, what in (
+            ("needs_force_sensor", force_sensor, "force_sensor"),
+            ("needs_observer", observer, "observer"),
+        ):
+            if getattr(law, need, False) and not have:
+                raise DeltaInputError(f"the residual law {type(law).__name__} reads the {what}: it needs {what}=True")
         self.render_mode = render_mode
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
@@ -220,7 +227,7 @@ class DeltaHapticEnv(gym.Env):
                 compensator_obj,
                 velocity_cutoff_hz,
                 accel_cutoff_hz,
-                make_residual_law(residual_law, params),
+                law,
                 observer_obj,
                 gate,
                 as_boundary(soft_boundary),
@@ -321,7 +328,6 @@ class DeltaHapticEnv(gym.Env):
         speed_weight = (self.reward.force_scale_n / self.reward.release_speed_scale_mps) ** 2
         release_s = self._release_s
         holding = operator
-        sensed = self.force_sensor and servo.hand_gate is not None
         read = self.sensor.read_floats if self.force_sensor else None
         reading = _ZERO3
         try:
@@ -336,7 +342,6 @@ class DeltaHapticEnv(gym.Env):
                     f_hand = _ZERO3
                 if read is not None:
                     reading = read(f_hand)
-                if sensed:
                     servo.set_hand_force_reading(reading)
                 servo.tick()
                 if sim.any_saturated:

@@ -7,7 +7,8 @@ A folder written by ``delta-gym export`` (``control.export``) holds:
   soft boundary, the observer: ``env_kwargs``), the observation layout it reads (each field's
   slice, unit, scale and bound, and ``frame_stack``: how many of the last observations the network
   reads, oldest first, zeros before an episode's first), the action's scale (``residual_limit_nm``),
-  the rates, and for a ``law`` its parameters (``IdentifiedDynamicsLaw``'s dynamics and gains), for
+  the rates, and its 1 kHz law if it has one (``law``: ``IdentifiedDynamicsLaw``'s dynamics and gains,
+  or ``ForceFeedbackLaw``'s gain; a network may run over a law), for
   a ``feedforward`` (a practitioner's friction and inertia feed-forward at the control rate) its model;
 - ``network.npz`` (a ``network``): the observation normalisation (``obs_mean``, ``obs_std``) and
   each layer's ``w<k>`` (in x out) and ``b<k>``, float32 but the normalisation's float64; loads with
@@ -30,9 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from delta_gym.errors import DeltaInputError
-from delta_gym.firmware.dynamics_law import IdentifiedDynamicsLaw
+from delta_gym.firmware.dynamics_law import make_residual_law
 from delta_gym.firmware.history import ObservationStack
-from delta_gym.model.dynamics import LumpedDynamics
 
 FORMAT = "delta_gym.controller"
 VERSION = 1
@@ -40,6 +40,8 @@ SPEC_FILE = "controller.json"
 ARRAYS_FILE = "network.npz"
 ONNX_FILE = "network.onnx"
 KINDS = ("network", "feedforward", "law", "static")
+#: The 1 kHz laws a controller file holds (``firmware.dynamics_law.make_residual_law`` builds them).
+LAW_TYPES = ("identified_dynamics", "force_feedback")
 ACTIVATIONS = ("relu", "tanh", "none")
 #: Added to the variance before its square root, as SB3's VecNormalize does.
 NORM_EPS = 1e-8
@@ -202,12 +204,12 @@ class _Feedforward:
 _FF_FIELDS = ("alpha_rad", "alpha_dot_radps", "alpha_ddot_radps2")
 
 
-def _law(spec: dict | None) -> IdentifiedDynamicsLaw | None:
+def _law(spec: dict | None):
     if not spec:
         return None
-    if spec.get("type") != "identified_dynamics":
+    if spec.get("type") not in LAW_TYPES:
         raise DeltaInputError(f"unknown law type {spec.get('type')!r} in {SPEC_FILE}")
-    return IdentifiedDynamicsLaw(LumpedDynamics(**spec["dynamics"]), **spec["parameters"])
+    return make_residual_law(spec)
 
 
 def _onnx_session(folder: Path | None, kind: str):

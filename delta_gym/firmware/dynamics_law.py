@@ -191,7 +191,7 @@ def _floats(state, name: str) -> tuple[float, float, float]:
 
 
 #: Names of the residual laws ``make_residual_law`` builds (what an env's ``residual_law`` takes as a string).
-RESIDUAL_LAWS = ("identified", "fitted")
+RESIDUAL_LAWS = ("identified", "fitted", "force-feedback", "force-feedback-observer")
 
 
 #: The fitted law's parameters (``IdentifiedDynamicsLaw`` keyword arguments) that a law file holds.
@@ -245,11 +245,31 @@ def load_law_file(path: str | Path | None = None) -> dict:
 def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):
     """A residual law from its name (``RESIDUAL_LAWS``: "identified" is ``IdentifiedDynamicsLaw`` on the
     shipped identified dynamics; "fitted" the same law with the parameters of the shipped fitted-law
-    file), or ``spec`` itself when it is already a law or None."""
-    if spec is None or not isinstance(spec, str):
+    file; "force-feedback" ``ForceFeedbackLaw`` on the force sensor at its default gain,
+    "force-feedback-observer" the same on the virtual force sensor at ``OBSERVER_FEEDBACK_GAIN``), from
+    its controller-file dict (``{"type": "identified_dynamics", "dynamics": ..., "parameters": ...}`` or
+    ``{"type": "force_feedback", "gain": ..., "source": ...}``), or ``spec`` itself when it is already a
+    law or None."""
+    from delta_gym.firmware.force_feedback import OBSERVER_FEEDBACK_GAIN, ForceFeedbackLaw
+
+    if spec is None or not isinstance(spec, str | dict):
         return spec
+    if isinstance(spec, dict):
+        kind = spec.get("type")
+        try:
+            if kind == "identified_dynamics":
+                return IdentifiedDynamicsLaw(LumpedDynamics(**spec["dynamics"]), params, **spec["parameters"])
+            if kind == "force_feedback":
+                return ForceFeedbackLaw(float(spec["gain"]), params, spec.get("source", "sensor"))
+        except (KeyError, TypeError) as exc:
+            raise DeltaInputError(f"not a {kind} law ({exc}): {spec!r}") from exc
+        raise DeltaInputError(f"unknown law type {kind!r}; choose identified_dynamics or force_feedback")
     if spec == "identified":
         return IdentifiedDynamicsLaw(load_dynamics(), params)
     if spec == "fitted":
         return IdentifiedDynamicsLaw(load_dynamics(), params, **load_law_file())
+    if spec == "force-feedback":
+        return ForceFeedbackLaw(params=params)
+    if spec == "force-feedback-observer":
+        return ForceFeedbackLaw(OBSERVER_FEEDBACK_GAIN, params, "observer")
     raise DeltaInputError(f"unknown residual law {spec!r}; choose one of {RESIDUAL_LAWS} or pass a ResidualLaw")

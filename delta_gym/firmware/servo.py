@@ -65,9 +65,11 @@ class ServoState:
     angles), ``handle_vel_mps`` (its velocity estimate); ``f_des_n`` (the force the virtual world
     renders on the operator's hand); ``compensator_torque_nm``; ``residual_torque_nm`` (the held
     control-rate residual); ``law_torque_nm`` (the 1 kHz residual law's share); ``command_torque_nm``
-    (what the next tick sends to the drive); ``hand_force_est_n`` (the virtual force sensor's).
-    Floats: ``clearance_m`` (to the nearest virtual surface, inf in free space) and
-    ``contact_gate_weight`` (the residual's share, 1 without a gate)."""
+    (what the next tick sends to the drive); ``hand_force_est_n`` (the virtual force sensor's);
+    ``hand_force_reading_n`` (the force sensor's latest reading, zero without one). Floats:
+    ``clearance_m`` (to the nearest virtual surface, inf in free space), ``contact_gate_weight`` (the
+    residual's share, 1 without a gate) and ``hand_gate_weight`` (0 while the hand gate says the handle
+    is released, else 1)."""
 
     __slots__ = ("_loop",)
 
@@ -84,6 +86,7 @@ class ServoState:
         "law_torque_nm": "_law",
         "command_torque_nm": "_cmd",
         "hand_force_est_n": "_fhat",
+        "hand_force_reading_n": "_hread",
     }
 
     def __init__(self, loop: ServoLoop) -> None:
@@ -108,8 +111,10 @@ class ServoState:
     law_torque_nm = property(lambda self: np.array(self._loop._law))
     command_torque_nm = property(lambda self: np.array(self._loop._cmd))
     hand_force_est_n = property(lambda self: np.array(self._loop._fhat))  # the observer's, zero without one
+    hand_force_reading_n = property(lambda self: np.array(self._loop._hread))
     clearance_m = property(lambda self: self._loop._clear)
     contact_gate_weight = property(lambda self: self._loop._gate_w)
+    hand_gate_weight = property(lambda self: self._loop._hand_w)
 
 
 class ResidualLaw(Protocol):
@@ -220,6 +225,7 @@ class ServoLoop:
         self.hand_gate = hand_gate
         self._release = None if hand_gate is None else ReleaseDetector(hand_gate.release_force_n, hand_gate.hold_s)
         self._hand_reading: tuple[float, float, float] | None = None
+        self._hread = _ZERO3
         self._hand_w = 1.0
         self._reset_time_s = 0.0
         self._bound = (None, None, None)
@@ -284,6 +290,7 @@ class ServoLoop:
         self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
         self._hand_reading = None
+        self._hread = _ZERO3
         self._hand_w = 1.0
         self._reset_time_s = self.device.time_s
         if self._release is not None:
@@ -296,9 +303,10 @@ class ServoLoop:
         return self.state
 
     def set_hand_force_reading(self, force_n: tuple[float, float, float]) -> None:
-        """The force sensor's reading of the hand's force (N, three floats) for the hand gate; without
-        readings the gate uses the observer's estimate."""
-        self._hand_reading = force_n
+        """The force sensor's reading of the hand's force (N, three floats), for the hand gate and the
+        1 kHz law (``ServoState.hand_force_reading_n``); without readings the gate uses the observer's
+        estimate."""
+        self._hand_reading = self._hread = force_n
 
     def set_residual(self, torque_nm) -> None:
         """Hold ``torque_nm`` (3 values, N m) as the control-rate residual from the next tick on."""

@@ -30,6 +30,8 @@ RECIPES = {
     "forcesensor-mix": ("sac", "sac_forcesensor_mix"),
     "forcesensor-free": ("sac", "sac_forcesensor_free"),
     "forcesensor-asymmetric": ("sac", "sac_forcesensor_asymmetric"),
+    "forcesensor-feedback": ("sac", "sac_forcesensor_feedback"),
+    "sensorless-feedback": ("sac", "sac_sensorless_feedback"),
 }
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
 ZOO_KEYS = (

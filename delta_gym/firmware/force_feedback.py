@@ -1,0 +1,73 @@
+"""Force feedback at 1 kHz: the handle's force sensor closes a loop around the device.
+
+``ForceFeedbackLaw`` adds J^T (gain F_s), where F_s is the force sensor's reading of the hand's force
+on the handle, every servo tick (``source="observer"``: the virtual force sensor's estimate instead,
+for a device without a sensor). The hand then moves the device as if the device's own friction,
+inertia and gravity error were 1 / (1 + gain) of what they are: the classical closed-loop force
+control of haptic devices (Carignan and Cleary, "Closed-loop force control for haptic simulation of
+virtual environments", Haptics-e 1(2), 2000). It runs behind the hand gate (a released handle gets no
+push from the sensor's offset and noise) and, as every residual law, behind the contact gate (a wall is
+the rendering's business).
+
+``FORCE_FEEDBACK_GAIN`` is chosen on training seeds (docs, "Force feedback at 1 kHz"). The simulated
+device has no structural modes between the sensor and the motors (links and handle are rigid, the
+cable is rigid by default), which on a real device bound the gain that stays stable; the default stays
+well inside the range found stable here for that reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+from delta_gym.errors import DeltaInputError, check_positive
+from delta_gym.firmware.servo import ServoState
+from delta_gym.model.kinematics import jacobian_t_product_floats
+from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
+
+#: The default feedback gain (dimensionless: motor force per newton the hand puts on the handle).
+FORCE_FEEDBACK_GAIN = 4.0
+#: The gain on the virtual force sensor's estimate ("force-feedback-observer"): it also feeds back the
+#: estimate's errors (the compensator's gravity error on a released handle), which at 4 let released
+#: handles creep over 1 mm/s on training seeds; 2 keeps them near 0.1 mm/s.
+OBSERVER_FEEDBACK_GAIN = 2.0
+
+
+#: Where the fed-back force comes from: the ``ServoState`` attribute of each source.
+FORCE_SOURCES = {"sensor": "hand_force_reading_n", "observer": "hand_force_est_n"}
+
+
+class ForceFeedbackLaw:
+    """A 1 kHz residual law: J^T (``gain`` F), F the force sensor's latest reading (N; ``source=
+    "observer"``: the virtual force sensor's estimate), zero while the hand gate says the handle is
+    released. The sensor needs an env with ``force_sensor=True``, the observer one with ``observer=True``."""
+
+    def __init__(
+        self, gain: float = FORCE_FEEDBACK_GAIN, params: DeltaParams = DEFAULT_PARAMS, source: str = "sensor"
+    ) -> None:
+        if source not in FORCE_SOURCES:
+            raise DeltaInputError(f"unknown force source {source!r}; choose one of {tuple(FORCE_SOURCES)}")
+        self.gain = check_positive(gain, "ForceFeedbackLaw.gain")
+        self.params = params
+        self.source = source
+        self._field = FORCE_SOURCES[source]
+        #: The env checks these: what the law reads.
+        self.needs_force_sensor = source == "sensor"
+        self.needs_observer = source == "observer"
+
+    def reset(self) -> None:
+        pass
+
+    def torque(self, state: ServoState) -> tuple[float, float, float]:
+        if state.hand_gate_weight == 0.0:
+            return (0.0, 0.0, 0.0)
+        f = state.floats(self._field)
+        a = state.floats("alpha_rad")
+        ca = (math.cos(a[0]), math.cos(a[1]), math.cos(a[2]))
+        sa = (math.sin(a[0]), math.sin(a[1]), math.sin(a[2]))
+        k = self.gain
+        push = (k * f[0], k * f[1], k * f[2])
+        return jacobian_t_product_floats(ca, sa, state.floats("handle_pos_m"), push, self.params)
+
+    def spec(self) -> dict:
+        """The law as a controller file holds it (``make_residual_law`` reads it back)."""
+        return {"type": "force_feedback", "gain": self.gain, "source": self.source}
