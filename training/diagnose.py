@@ -10,7 +10,8 @@ benchmark.
     python training/diagnose.py exact --sections slow --by-speed    # where the force error is felt
     python training/diagnose.py force-feedback:8 --arm firm     # force feedback at another gain
 
-A run folder means its final policy; ``force-feedback:G`` the benchmark's force feedback at gain G.
+A run folder means its final policy; ``force-feedback:G`` the benchmark's force feedback at gain G,
+``force-feedback-observer:G`` the same on the virtual force sensor (with the sensorless residuals' gates).
 ``--gated`` adds device-controller options to the policy's own;
 ``--compensator`` replaces its static compensator; ``--arm`` runs the free-space classes with another
 operator: ``firm`` or ``relaxed`` (the corners of the Mix world's operator ranges, ``ARMS``) or a YAML
@@ -42,7 +43,9 @@ ARMS = {"firm": 1, "relaxed": 0}
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", help=f"a policy zip or run folder, force-feedback:GAIN, or one of {tuple(BASELINES)}")
+    parser.add_argument(
+        "what", help=f"a policy zip or run folder, force-feedback[-observer]:GAIN, or one of {tuple(BASELINES)}"
+    )
     parser.add_argument("--sections", default="slow,fast,long,flick,drift,letgo", help=f"some of {SECTIONS}")
     parser.add_argument("--gated", default="", metavar="YAML", help="device-controller options added to the policy's")
     parser.add_argument("--compensator", default=None, help="the policy's static compensator instead of its own")
@@ -73,12 +76,13 @@ def main(argv: list[str] | None = None) -> int:
     cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=8, episodes=args.episodes, wall_episodes=2)
     if args.what in BASELINES:
         ctrl = next(c for c in default_controllers() if c.name.startswith(BASELINES[args.what]))
-    elif args.what.startswith("force-feedback:"):
-        gain = args.what.removeprefix("force-feedback:")
+    elif args.what.startswith(("force-feedback:", "force-feedback-observer:")):
+        kind, gain = args.what.split(":", 1)
         try:
-            ctrl = ForceFeedbackController(gain=float(gain))
+            source = "sensor" if kind == "force-feedback" else "observer"
+            ctrl = ForceFeedbackController(gain=float(gain), source=source)
         except ValueError as exc:
-            raise DeltaInputError(f"force-feedback:GAIN takes a number, got {gain!r}") from exc
+            raise DeltaInputError(f"{kind}:GAIN takes a number, got {gain!r}") from exc
     else:
         path = Path(args.what)
         ctrl = ResidualPolicyController.load(path, compensator=args.compensator)

@@ -144,8 +144,9 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
     inertia feed-forward at the control rate), calibrated+identified dynamics (the identified inertia
     and friction fed forward at 1 kHz, behind the contact gate), analytic+fitted law (the structured
     residual fitted on the Mix world), calibrated+force feedback (the handle's force sensor fed back at
-    1 kHz) and the given policy or every shipped one, those of
-    ``GATED_POLICIES`` also behind the gates (``policy_only``: the policies alone)."""
+    1 kHz) and calibrated+observer feedback (the virtual force sensor's estimate, for a device without
+    one), and the given policy or every shipped one, those of ``GATED_POLICIES`` also behind the gates
+    (``policy_only``: the policies alone)."""
     ctrls: list[Controller] = (
         []
         if policy_only
@@ -164,6 +165,7 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
         ctrls.append(IdentifiedDynamicsController("calibrated", contact_gate=True))
         ctrls.append(FittedLawController())
         ctrls.append(ForceFeedbackController())
+        ctrls.append(ForceFeedbackController(source="observer"))
     for path in [Path(policy)] if policy else shipped_policies():
         if is_controller_folder(path):  # an exported controller: numpy only
             ctrls.append(ExportedController.load(path))

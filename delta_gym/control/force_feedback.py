@@ -1,11 +1,12 @@
 """Force feedback at 1 kHz as a controller: a static compensator plus ``ForceFeedbackLaw`` on the
-handle's force sensor, behind the gates. No control-rate action."""
+handle's force sensor (or on the virtual force sensor's estimate), behind the gates. No control-rate
+action."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from delta_gym.firmware.force_feedback import FORCE_FEEDBACK_GAIN, ForceFeedbackLaw
+from delta_gym.firmware.force_feedback import FORCE_FEEDBACK_GAIN, OBSERVER_FEEDBACK_GAIN, ForceFeedbackLaw
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
 #: The device options force feedback runs with: the Nano17 sensor model; the hand gate on its reading
@@ -17,23 +18,42 @@ FORCE_FEEDBACK_ENV_KWARGS: dict = {
     "contact_gate": {"observe": False},
     "soft_boundary": True,
 }
+#: The same on the virtual force sensor: the sensorless residuals' device options (the observer, a hand
+#: gate on its estimate at 0.4 N for 86 ms that does not read the residual's own push as a hand).
+OBSERVER_FEEDBACK_ENV_KWARGS: dict = {
+    "observer": True,
+    "hand_gate": {"release_force_n": 0.4, "hold_s": 0.086, "start_released": True, "explain_residual": True},
+    "contact_gate": {"observe": False},
+    "soft_boundary": True,
+}
+
+
+#: How a controller's name says which force is fed back, by the law's name (``RESIDUAL_LAWS``); a
+#: residual over the law says it the same way.
+LAW_TAGS = {"force-feedback": "force feedback", "force-feedback-observer": "observer feedback"}
 
 
 class ForceFeedbackController:
-    """A static compensator plus J^T (gain F_s) at 1 kHz (``firmware.force_feedback``)."""
+    """A static compensator plus J^T (gain F) at 1 kHz (``firmware.force_feedback``), F the force
+    sensor's reading (``source="sensor"``) or the virtual force sensor's estimate (``"observer"``;
+    ``gain`` None: the source's default)."""
 
     def __init__(
         self,
         compensator: str = "calibrated",
-        gain: float = FORCE_FEEDBACK_GAIN,
+        gain: float | None = None,
         params: DeltaParams = DEFAULT_PARAMS,
         name: str | None = None,
+        source: str = "sensor",
     ) -> None:
+        sensor = source == "sensor"
+        gain = gain if gain is not None else (FORCE_FEEDBACK_GAIN if sensor else OBSERVER_FEEDBACK_GAIN)
         self.compensator = compensator
-        self.force_sensor = True
-        self.residual_law = ForceFeedbackLaw(gain, params)
-        self.env_kwargs = dict(FORCE_FEEDBACK_ENV_KWARGS)
-        self.name = name or f"{compensator}+force feedback (1 kHz, gain {gain:g})"
+        self.residual_law = ForceFeedbackLaw(gain, params, source)
+        self.force_sensor = sensor
+        self.env_kwargs = dict(FORCE_FEEDBACK_ENV_KWARGS if sensor else OBSERVER_FEEDBACK_ENV_KWARGS)
+        tag = LAW_TAGS["force-feedback" if sensor else "force-feedback-observer"]
+        self.name = name or f"{compensator}+{tag} (1 kHz, gain {gain:g})"
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         return np.zeros(3, dtype=np.float32)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from delta_gym.control.base import CONTROLLER_ENV_KEYS
+from delta_gym.control.force_feedback import LAW_TAGS
 from delta_gym.control.policy_file import load_policy
 from delta_gym.envs.privileged import DEVICE_KEY
 from delta_gym.firmware.dynamics_law import make_residual_law
@@ -64,7 +65,7 @@ class ResidualPolicyController:
         kwargs = policy.metadata.get("env_kwargs") or {}
         law = kwargs.get("residual_law")
         extras = {k: kwargs[k] for k in CONTROLLER_ENV_KEYS if k in kwargs}
-        base = comp + (f"+{law}" if isinstance(law, str) else "")
+        base = comp + (f"+{LAW_TAGS.get(law, law)}" if isinstance(law, str) else "")
         tag = ""
         if sensor:
             tag = " (force sensor, asymmetric critic)" if policy.observation == "asymmetric" else " (force sensor)"

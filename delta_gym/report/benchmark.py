@@ -70,6 +70,10 @@ EXTRA_COLORS = (
     "magenta",
     "lime",
     "maroon",
+    "darkgreen",
+    "slateblue",
+    "chocolate",
+    "crimson",
 )
 BOUND = "exact-statics"
 
