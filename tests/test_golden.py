@@ -20,7 +20,10 @@ and it got its push gate; then every metric got its 95 % interval (``ci95``) and
 ``neural_network`` flag, no value moving; then the sensorless residual joined (the file regenerated:
 the rows without a network moved by ~1e-13 relative, this machine's last bits); then the sensorless
 residual with a history of 4 observations joined (regenerated again: no other row moved); then the
-force-sensor residual with an asymmetric critic joined (regenerated again).
+force-sensor residual with an asymmetric critic joined (regenerated again); then force feedback at
+1 kHz (on the force sensor and on the virtual force sensor) and the two residuals over it joined (no
+other row's values moved; the tolerances of networks listed after the new ones moved, the
+perturbations being drawn in another order).
 """
 
 import dataclasses

@@ -233,7 +233,7 @@ def _bar_panel(ax, results: list[dict], key: str, axis_label: str, log: bool, co
             )
     if bound is not None and np.isfinite(bound) and bound > 0:
         ax.axhline(bound, color=colors.get(BOUND, "black"), ls="--", lw=1.2, label="exact statics (oracle)")
-    ax.set_xticks(x, names, rotation=40, ha="right", fontsize=7)
+    ax.set_xticks(x, [str(k + 1) for k in range(len(names))], fontsize=6)  # the legend's numbers
     ax.set_ylabel(axis_label, fontsize=8)
     if log:
         positive = [v for v in [*others, bound or 0.0] if v and v > 0]
@@ -251,19 +251,25 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
     plt = use_agg()
 
     colors = controller_colors([r["controller"] for r in results])
-    fig, axes = plt.subplots(2, 5, figsize=(18, 7.5))
+    bars = [r["controller"] for r in results if r["controller"] != BOUND]
+    ncol = 3
+    legend_rows = -(-(len(bars) + 1) // ncol)
+    fig, axes = plt.subplots(2, 5, figsize=(18, 6.0 + 0.25 * legend_rows))
     for ax, (key, _, axis_label, log) in zip(axes.ravel(), BENCHMARK_METRICS, strict=True):
         _bar_panel(ax, results, key, axis_label, log, colors)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[r["controller"]]) for r in results if r["controller"] != BOUND]
-    labels = [r["controller"] for r in results if r["controller"] != BOUND]
+    # Bars are numbered on the x axes; the legend says which controller each number is.
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[name]) for name in bars]
+    labels = [f"{k + 1}  {name}" for k, name in enumerate(bars)]
     handles.append(plt.Line2D([0], [0], color=colors.get(BOUND, "black"), ls="--"))
     labels.append("exact statics (oracle): dashed line")
-    fig.legend(handles, labels, loc="upper center", ncol=min(5, len(labels)), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.25 * legend_rows / (6.0 + 0.25 * legend_rows) - 0.02))
     fig.savefig(out / "benchmark_bars.png", dpi=100)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(9, 3.8))
+    shown = [r for r in results if r["series"] and r["controller"] != "none"]
+    legend_rows = -(-len(shown) // 2)
+    fig, ax = plt.subplots(figsize=(10, 3.8 + 0.19 * legend_rows))
     for r in results:
         s = r["series"]
         if s and r["controller"] != "none":
@@ -280,7 +286,7 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("|felt force| (N)")
     ax.set_title("Felt force during one held-out fast reaching motion (none, off scale, not shown)")
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)  # off the curves
     fig.tight_layout()
     fig.savefig(out / "benchmark_timeseries.png", dpi=100)
     plt.close(fig)
