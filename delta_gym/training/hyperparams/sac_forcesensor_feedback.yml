@@ -1,5 +1,5 @@
-# The force-sensor residual over force feedback at 1 kHz (docs/sensorless-learning.md, "A residual
-# over force feedback"). `delta-gym train --algo sac --recipe forcesensor-feedback` reads this file.
+# The force-sensor residual over force feedback at 1 kHz (docs/sensorless-learning.md, "The force-sensor
+# residual over force feedback"). `delta-gym train --algo sac --recipe forcesensor-feedback` reads this file.
 # The `forcesensor-asymmetric` recipe (sac_forcesensor_asymmetric.yml) with the force-feedback law in the
 # servo loop under the residual (residual_law: force-feedback, firmware.force_feedback: J^T (4 F_s) on
 # the Nano17's reading, behind the hand gate and the contact gate). Same actor observation (the device's

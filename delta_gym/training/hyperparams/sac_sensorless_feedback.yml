@@ -1,5 +1,5 @@
 # The sensorless residual over force feedback on the virtual force sensor (docs/sensorless-learning.md,
-# "Residuals over force feedback"). `delta-gym train --algo sac --recipe sensorless-feedback` reads
+# "The sensorless residual over observer feedback"). `delta-gym train --algo sac --recipe sensorless-feedback` reads
 # this file. The `sensorless` recipe (sac_sensorless.yml) with the observer's force-feedback law in the
 # servo loop under the residual (residual_law: force-feedback-observer, firmware.force_feedback: J^T (2
 # F_hat) on the virtual force sensor's estimate at 1 kHz, behind the hand gate and the contact gate).
