@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     from delta_gym.control.force_feedback import ForceFeedbackController
     from delta_gym.control.residual import ResidualPolicyController
     from delta_gym.errors import DeltaInputError
+    from delta_gym.firmware.force_feedback import FEEDBACK_LAWS
     from delta_gym.model.config import as_config
     from delta_gym.operator.hand import ARM_RANGES, ArmParams
 
@@ -76,11 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=8, episodes=args.episodes, wall_episodes=2)
     if args.what in BASELINES:
         ctrl = next(c for c in default_controllers() if c.name.startswith(BASELINES[args.what]))
-    elif args.what.startswith(("force-feedback:", "force-feedback-observer:")):
-        kind, gain = args.what.split(":", 1)
+    elif args.what.partition(":")[0] in FEEDBACK_LAWS:
+        kind, _, gain = args.what.partition(":")
         try:
-            source = "sensor" if kind == "force-feedback" else "observer"
-            ctrl = ForceFeedbackController(gain=float(gain), source=source)
+            ctrl = ForceFeedbackController(gain=float(gain), source=FEEDBACK_LAWS[kind])
         except ValueError as exc:
             raise DeltaInputError(f"{kind}:GAIN takes a number, got {gain!r}") from exc
     else:

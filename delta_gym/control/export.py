@@ -20,8 +20,6 @@ from delta_gym.control.residual import ResidualPolicyController
 from delta_gym.envs.haptic_env import DeltaHapticEnv
 from delta_gym.errors import DeltaInputError
 from delta_gym.firmware.controller_file import NORM_EPS, Network, write_controller
-from delta_gym.firmware.dynamics_law import LAW_PARAMETERS, IdentifiedDynamicsLaw
-from delta_gym.firmware.force_feedback import ForceFeedbackLaw
 from delta_gym.model.params import DEFAULT_PARAMS
 
 
@@ -69,18 +67,14 @@ def policy_network(controller: ResidualPolicyController) -> Network:
 
 
 def law_spec(law) -> dict | None:
-    """A 1 kHz law's parameters (identified, fitted or force feedback), or None for no law."""
+    """A 1 kHz law as a controller file holds it (the law's own ``spec()``), or None for no law."""
     if law is None:
         return None
-    if not isinstance(law, IdentifiedDynamicsLaw | ForceFeedbackLaw):
-        raise DeltaInputError(f"only IdentifiedDynamicsLaw and ForceFeedbackLaw export, not {type(law).__name__}")
+    if not callable(getattr(law, "spec", None)):
+        raise DeltaInputError(f"a {type(law).__name__} does not export: it has no spec() a controller file holds")
     if law.params != DEFAULT_PARAMS:
         raise DeltaInputError("a law exports on the paper's device only (its geometry is not in the folder)")
-    if isinstance(law, ForceFeedbackLaw):
-        return law.spec()
-    params = {k: getattr(law, k) for k in LAW_PARAMETERS}
-    params["gravity_delta"] = list(params["gravity_delta"])
-    return {"type": "identified_dynamics", "dynamics": dataclasses.asdict(law.dynamics), "parameters": params}
+    return law.spec()
 
 
 def _json_option(value):

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from delta_gym.firmware.force_feedback import FORCE_FEEDBACK_GAIN, OBSERVER_FEEDBACK_GAIN, ForceFeedbackLaw
+from delta_gym.firmware.force_feedback import FEEDBACK_LAWS, ForceFeedbackLaw
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 
 #: The device options force feedback runs with: the Nano17 sensor model; the hand gate on its reading
@@ -47,13 +47,12 @@ class ForceFeedbackController:
         source: str = "sensor",
     ) -> None:
         sensor = source == "sensor"
-        gain = gain if gain is not None else (FORCE_FEEDBACK_GAIN if sensor else OBSERVER_FEEDBACK_GAIN)
         self.compensator = compensator
         self.residual_law = ForceFeedbackLaw(gain, params, source)
         self.force_sensor = sensor
         self.env_kwargs = dict(FORCE_FEEDBACK_ENV_KWARGS if sensor else OBSERVER_FEEDBACK_ENV_KWARGS)
-        tag = LAW_TAGS["force-feedback" if sensor else "force-feedback-observer"]
-        self.name = name or f"{compensator}+{tag} (1 kHz, gain {gain:g})"
+        law_name = next(n for n, s in FEEDBACK_LAWS.items() if s == source)
+        self.name = name or f"{compensator}+{LAW_TAGS[law_name]} (1 kHz, gain {self.residual_law.gain:g})"
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         return np.zeros(3, dtype=np.float32)

@@ -40,8 +40,6 @@ SPEC_FILE = "controller.json"
 ARRAYS_FILE = "network.npz"
 ONNX_FILE = "network.onnx"
 KINDS = ("network", "feedforward", "law", "static")
-#: The 1 kHz laws a controller file holds (``firmware.dynamics_law.make_residual_law`` builds them).
-LAW_TYPES = ("identified_dynamics", "force_feedback")
 ACTIVATIONS = ("relu", "tanh", "none")
 #: Added to the variance before its square root, as SB3's VecNormalize does.
 NORM_EPS = 1e-8
@@ -205,11 +203,7 @@ _FF_FIELDS = ("alpha_rad", "alpha_dot_radps", "alpha_ddot_radps2")
 
 
 def _law(spec: dict | None):
-    if not spec:
-        return None
-    if spec.get("type") not in LAW_TYPES:
-        raise DeltaInputError(f"unknown law type {spec.get('type')!r} in {SPEC_FILE}")
-    return make_residual_law(spec)
+    return make_residual_law(spec) if spec else None
 
 
 def _onnx_session(folder: Path | None, kind: str):

@@ -12,6 +12,7 @@ what friction is left; both gains were chosen on training seeds (see ``FEEDFORWA
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from importlib import resources
@@ -87,6 +88,12 @@ class IdentifiedDynamicsLaw:
         self.released_gain = check_number(released_gain, "released_gain", 0.0, 1.0)
         self.push_torque_nm = check_nonnegative(push_torque_nm, "push_torque_nm")
         self.reset()
+
+    def spec(self) -> dict:
+        """The law as a controller file holds it (``make_residual_law`` reads it back)."""
+        params = {k: getattr(self, k) for k in LAW_PARAMETERS}
+        params["gravity_delta"] = list(params["gravity_delta"])
+        return {"type": "identified_dynamics", "dynamics": dataclasses.asdict(self.dynamics), "parameters": params}
 
     def reset(self) -> None:
         self._prev_time_s: float | None = None
@@ -194,6 +201,9 @@ def _floats(state, name: str) -> tuple[float, float, float]:
 RESIDUAL_LAWS = ("identified", "fitted", "force-feedback", "force-feedback-observer")
 
 
+#: The ``"type"`` of each law a controller file holds (``make_residual_law`` builds them from it).
+LAW_TYPES = ("identified_dynamics", "force_feedback")
+
 #: The fitted law's parameters (``IdentifiedDynamicsLaw`` keyword arguments) that a law file holds.
 LAW_PARAMETERS = (
     "inertia_gain",
@@ -246,11 +256,11 @@ def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):
     """A residual law from its name (``RESIDUAL_LAWS``: "identified" is ``IdentifiedDynamicsLaw`` on the
     shipped identified dynamics; "fitted" the same law with the parameters of the shipped fitted-law
     file; "force-feedback" ``ForceFeedbackLaw`` on the force sensor at its default gain,
-    "force-feedback-observer" the same on the virtual force sensor at ``OBSERVER_FEEDBACK_GAIN``), from
+    "force-feedback-observer" the same on the virtual force sensor at its default gain), from
     its controller-file dict (``{"type": "identified_dynamics", "dynamics": ..., "parameters": ...}`` or
     ``{"type": "force_feedback", "gain": ..., "source": ...}``), or ``spec`` itself when it is already a
     law or None."""
-    from delta_gym.firmware.force_feedback import OBSERVER_FEEDBACK_GAIN, ForceFeedbackLaw
+    from delta_gym.firmware.force_feedback import FEEDBACK_LAWS, ForceFeedbackLaw
 
     if spec is None or not isinstance(spec, str | dict):
         return spec
@@ -263,13 +273,11 @@ def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):
                 return ForceFeedbackLaw(float(spec["gain"]), params, spec.get("source", "sensor"))
         except (KeyError, TypeError) as exc:
             raise DeltaInputError(f"not a {kind} law ({exc}): {spec!r}") from exc
-        raise DeltaInputError(f"unknown law type {kind!r}; choose identified_dynamics or force_feedback")
+        raise DeltaInputError(f"unknown law type {kind!r}; choose one of {LAW_TYPES}")
     if spec == "identified":
         return IdentifiedDynamicsLaw(load_dynamics(), params)
     if spec == "fitted":
         return IdentifiedDynamicsLaw(load_dynamics(), params, **load_law_file())
-    if spec == "force-feedback":
-        return ForceFeedbackLaw(params=params)
-    if spec == "force-feedback-observer":
-        return ForceFeedbackLaw(OBSERVER_FEEDBACK_GAIN, params, "observer")
+    if spec in FEEDBACK_LAWS:
+        return ForceFeedbackLaw(params=params, source=FEEDBACK_LAWS[spec])
     raise DeltaInputError(f"unknown residual law {spec!r}; choose one of {RESIDUAL_LAWS} or pass a ResidualLaw")

@@ -34,19 +34,22 @@ OBSERVER_FEEDBACK_GAIN = 2.0
 
 #: Where the fed-back force comes from: the ``ServoState`` attribute of each source.
 FORCE_SOURCES = {"sensor": "hand_force_reading_n", "observer": "hand_force_est_n"}
+#: Each source's default gain.
+DEFAULT_GAINS = {"sensor": FORCE_FEEDBACK_GAIN, "observer": OBSERVER_FEEDBACK_GAIN}
+#: The laws' names (``firmware.dynamics_law.RESIDUAL_LAWS``) and the source each feeds back.
+FEEDBACK_LAWS = {"force-feedback": "sensor", "force-feedback-observer": "observer"}
 
 
 class ForceFeedbackLaw:
     """A 1 kHz residual law: J^T (``gain`` F), F the force sensor's latest reading (N; ``source=
     "observer"``: the virtual force sensor's estimate), zero while the hand gate says the handle is
-    released. The sensor needs an env with ``force_sensor=True``, the observer one with ``observer=True``."""
+    released; ``gain`` None is the source's default (``DEFAULT_GAINS``). The sensor needs an env with
+    ``force_sensor=True``, the observer one with ``observer=True``."""
 
-    def __init__(
-        self, gain: float = FORCE_FEEDBACK_GAIN, params: DeltaParams = DEFAULT_PARAMS, source: str = "sensor"
-    ) -> None:
+    def __init__(self, gain: float | None = None, params: DeltaParams = DEFAULT_PARAMS, source: str = "sensor") -> None:
         if source not in FORCE_SOURCES:
             raise DeltaInputError(f"unknown force source {source!r}; choose one of {tuple(FORCE_SOURCES)}")
-        self.gain = check_positive(gain, "ForceFeedbackLaw.gain")
+        self.gain = check_positive(DEFAULT_GAINS[source] if gain is None else gain, "ForceFeedbackLaw.gain")
         self.params = params
         self.source = source
         self._field = FORCE_SOURCES[source]

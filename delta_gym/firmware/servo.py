@@ -225,7 +225,6 @@ class ServoLoop:
         self.hand_gate = hand_gate
         self._release = None if hand_gate is None else ReleaseDetector(hand_gate.release_force_n, hand_gate.hold_s)
         self._hand_reading: tuple[float, float, float] | None = None
-        self._hread = _ZERO3
         self._hand_w = 1.0
         self._reset_time_s = 0.0
         self._bound = (None, None, None)
@@ -277,6 +276,11 @@ class ServoLoop:
     def command_floats(self) -> tuple[float, float, float]:
         return self._cmd
 
+    @property
+    def _hread(self) -> tuple[float, float, float]:
+        """The force sensor's latest reading, zero before the first (``ServoState.hand_force_reading_n``)."""
+        return self._hand_reading or _ZERO3
+
     def reset(self, force_field: ForceField | None = None) -> ServoState:
         """Start from the device's current (just reset) state: filters at rest, no residual.
         ``force_field`` renders F_des from now on (None: F_des = 0)."""
@@ -290,7 +294,6 @@ class ServoLoop:
         self._ad = self._add = self._pv = _ZERO3
         self._res = self._law = _ZERO3
         self._hand_reading = None
-        self._hread = _ZERO3
         self._hand_w = 1.0
         self._reset_time_s = self.device.time_s
         if self._release is not None:
@@ -306,7 +309,7 @@ class ServoLoop:
         """The force sensor's reading of the hand's force (N, three floats), for the hand gate and the
         1 kHz law (``ServoState.hand_force_reading_n``); without readings the gate uses the observer's
         estimate."""
-        self._hand_reading = self._hread = force_n
+        self._hand_reading = force_n
 
     def set_residual(self, torque_nm) -> None:
         """Hold ``torque_nm`` (3 values, N m) as the control-rate residual from the next tick on."""

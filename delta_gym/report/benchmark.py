@@ -253,8 +253,9 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
     colors = controller_colors([r["controller"] for r in results])
     bars = [r["controller"] for r in results if r["controller"] != BOUND]
     ncol = 3
-    legend_rows = -(-(len(bars) + 1) // ncol)
-    fig, axes = plt.subplots(2, 5, figsize=(18, 6.0 + 0.25 * legend_rows))
+    legend_in = 0.25 * -(-(len(bars) + 1) // ncol)  # the legend's height: a quarter inch a row
+    height_in = 6.0 + legend_in
+    fig, axes = plt.subplots(2, 5, figsize=(18, height_in))
     for ax, (key, _, axis_label, log) in zip(axes.ravel(), BENCHMARK_METRICS, strict=True):
         _bar_panel(ax, results, key, axis_label, log, colors)
     # Bars are numbered on the x axes; the legend says which controller each number is.
@@ -263,7 +264,7 @@ def plot_benchmark(results: list[dict], out: Path) -> None:
     handles.append(plt.Line2D([0], [0], color=colors.get(BOUND, "black"), ls="--"))
     labels.append("exact statics (oracle): dashed line")
     fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.25 * legend_rows / (6.0 + 0.25 * legend_rows) - 0.02))
+    fig.tight_layout(rect=(0, 0, 1, 0.98 - legend_in / height_in))
     fig.savefig(out / "benchmark_bars.png", dpi=100)
     plt.close(fig)
 
