@@ -241,6 +241,7 @@ def test_recipe_on_the_command_line(capsys):
         "sensorless",
         "sensorless-robust",
         "sensorless-feedback",
+        "sensorless-feedback-robust",
         "forcesensor-asymmetric",
         "forcesensor-feedback",
     ],

@@ -20,6 +20,29 @@ def test_tap_task_presses_into_its_wall_and_is_deterministic():
     assert pa[0, 2] == task.start_m[2]
 
 
+def test_taps_go_to_each_depth_in_turn_and_the_benchmark_holds_both_of_its_taps():
+    task = TapTask(depth_m=(0.008, 0.012), hold_s=0.5)
+    cycle = 2 * task.press_s + task.hold_s + task.pause_s
+    episode = task.sample(np.random.default_rng(0), 3 * cycle)
+    mid_hold = np.array([task.press_s + 0.5 * task.hold_s + i * cycle for i in range(3)])
+    z = episode.motion.sample_many(mid_hold)[0][:, 2] - task.wall_z_m
+    assert np.allclose(z, [-0.008, -0.012, -0.008])
+    cfg = ZWidthConfig()  # the benchmark's: two taps, 10 mm deep, both held to the end
+    bench = TapTask(depth_m=cfg.tap_depths_m, hold_s=cfg.hold_s)
+    bench_cycle = 2 * bench.press_s + bench.hold_s + bench.pause_s
+    assert cfg.tap_depths_m == (0.010,) and bench_cycle + bench.press_s + bench.hold_s <= cfg.episode_s
+
+
+def test_a_tap_depth_must_be_positive():
+    import pytest
+
+    from delta_gym.errors import DeltaInputError
+
+    for bad in (0.0, -0.01, (), (0.01, float("nan"))):
+        with pytest.raises(DeltaInputError):
+            TapTask(depth_m=bad)
+
+
 def test_buzz_is_zero_for_a_steady_force_and_large_for_chatter():
     dt = 1e-3
     t = np.arange(1000) * dt
@@ -34,13 +57,15 @@ def test_buzz_is_zero_for_a_steady_force_and_large_for_chatter():
 
 def test_a_soft_wall_is_stable_and_a_very_stiff_one_is_not():
     analytic = StaticController("analytic")
-    cfg = ZWidthConfig(episode_s=1.2)
+    cfg = ZWidthConfig(tap_depths_m=(0.010,), episode_s=1.2)
     assert wall_is_stable(analytic, 2000.0, 0.0, cfg)
     assert not wall_is_stable(analytic, 128_000.0, 0.0, cfg)
 
 
 def test_z_width_reports_each_damping_within_its_range():
-    cfg = ZWidthConfig(dampings_nspm=(0.0,), k_min_npm=1000.0, k_max_npm=128_000.0, iterations=1, episode_s=1.2)
+    cfg = ZWidthConfig(
+        dampings_nspm=(0.0,), k_min_npm=1000.0, k_max_npm=128_000.0, iterations=1, tap_depths_m=(0.010,), episode_s=1.2
+    )
     out = z_width(StaticController("exact"), cfg)
     assert set(out) == {0.0} and 1000.0 <= out[0.0] < 128_000.0
 
@@ -49,7 +74,7 @@ def test_buzz_scan_gives_the_buzz_behind_each_verdict():
     from delta_gym.bench.zwidth import buzz_scan
 
     analytic = StaticController("analytic")
-    cfg = ZWidthConfig(dampings_nspm=(0.0,), episode_s=1.2)
+    cfg = ZWidthConfig(dampings_nspm=(0.0,), tap_depths_m=(0.010,), episode_s=1.2)
     scan = buzz_scan(analytic, [2000.0, 128_000.0], cfg)
     assert list(scan) == [0.0] and len(scan[0.0]) == 2
     soft, stiff = scan[0.0]
@@ -61,3 +86,47 @@ def test_zwidth_scan_cli_refuses_unknown_controllers(tmp_path, capsys):
 
     assert main(["zwidth-scan", "--controllers", "no-such", "--out", str(tmp_path)]) == 2
     assert "unknown controllers" in capsys.readouterr().err
+
+
+def test_pooled_taps_tap_once_at_every_depth_within_the_episode():
+    from delta_gym.bench.zwidth import pooled_taps
+
+    cfg = pooled_taps(ZWidthConfig(), [0.008, 0.010, 0.012])
+    task = TapTask(depth_m=cfg.tap_depths_m, hold_s=cfg.hold_s)
+    cycle = 2 * task.press_s + task.hold_s + task.pause_s
+    assert cfg.tap_depths_m == (0.008, 0.010, 0.012)
+    assert 3 * cycle <= cfg.episode_s < 4 * cycle - task.pause_s  # three whole taps, not a fourth hold
+
+
+def test_pooled_taps_refuse_no_depth_and_a_negative_one():
+    import pytest
+
+    from delta_gym.bench.zwidth import pooled_taps
+    from delta_gym.errors import DeltaInputError
+
+    for bad in ([], [0.01, -0.01]):
+        with pytest.raises(DeltaInputError):
+            pooled_taps(ZWidthConfig(), bad)
+
+
+def test_z_width_by_depth_at_the_benchmark_depth_is_the_benchmark_z_width():
+    """The column at 10 mm repeats the benchmark's own bisection exactly; every bracket is ordered."""
+    from delta_gym.bench.compensation import z_width_by_depth
+    from delta_gym.bench.zwidth import z_width_bracket
+
+    cfg = ZWidthConfig.quick()
+    spread = z_width_by_depth(["analytic"], [0.009, 0.010], cfg)
+    got = spread["analytic"][0.0]
+    assert list(got["depths"]) == [0.009, 0.010]
+    assert got["depths"][0.010] == z_width_bracket(StaticController("analytic"), cfg, 0.0)
+    for lo, hi in [*got["depths"].values(), got["pooled"]]:
+        assert lo < hi
+
+
+def test_zwidth_depths_cli_refuses_unknown_controllers_and_bad_depths(tmp_path, capsys):
+    from delta_gym.cli import main
+
+    assert main(["zwidth-depths", "--controllers", "no-such", "--out", str(tmp_path)]) == 2
+    assert "unknown controllers" in capsys.readouterr().err
+    assert main(["zwidth-depths", "--depths-mm", "-1", "--out", str(tmp_path)]) == 2
+    assert "tap depth" in capsys.readouterr().err

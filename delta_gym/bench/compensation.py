@@ -30,7 +30,7 @@ Held-out seeds start at BENCH_SEED_BASE; training uses seeds below 100,000.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from delta_gym.bench import sections
@@ -46,7 +46,7 @@ from delta_gym.bench.sections import (  # noqa: F401  (the benchmark's public na
     grid_points,
     run_episode,
 )
-from delta_gym.bench.zwidth import ZWidthConfig, tapped_wall_buzz_n
+from delta_gym.bench.zwidth import ZWidthConfig, pooled_taps, tapped_wall_buzz_n, z_width_bracket
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController
 from delta_gym.control.exported import ExportedController
@@ -265,12 +265,23 @@ class _ScanUnit:
     cfg: ZWidthConfig
 
 
-def _run_scan_unit(unit: _ScanUnit) -> float:
+def _named_controller(name: str) -> Controller:
+    """The benchmark controller called ``name``, built once per worker process."""
     key = ("scan", False)
     if key not in _WORKER_CONTROLLERS:
         _WORKER_CONTROLLERS[key] = default_controllers()
-    ctrl = next(c for c in _WORKER_CONTROLLERS[key] if c.name == unit.controller)
-    return tapped_wall_buzz_n(ctrl, unit.stiffness_npm, unit.damping_nspm, unit.cfg)
+    return next(c for c in _WORKER_CONTROLLERS[key] if c.name == name)
+
+
+def _check_controller_names(controllers: list[str]) -> None:
+    known = [c.name for c in default_controllers()]
+    missing = [n for n in controllers if n not in known]
+    if missing:
+        raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")
+
+
+def _run_scan_unit(unit: _ScanUnit) -> float:
+    return tapped_wall_buzz_n(_named_controller(unit.controller), unit.stiffness_npm, unit.damping_nspm, unit.cfg)
 
 
 def buzz_scans(
@@ -282,10 +293,7 @@ def buzz_scans(
 ) -> dict[str, dict[float, list[float]]]:
     """``bench.zwidth.buzz_scan`` of each named benchmark controller (``default_controllers``), every
     tapped wall a unit of its own on ``jobs`` workers: ``{name: {damping: [buzz per stiffness]}}``."""
-    known = [c.name for c in default_controllers()]
-    missing = [n for n in controllers if n not in known]
-    if missing:
-        raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")
+    _check_controller_names(controllers)
     ks = [check_positive(k, "stiffness") for k in stiffnesses_npm]
     units = [_ScanUnit(n, k, b, cfg) for n in controllers for b in cfg.dampings_nspm for k in ks]
     buzz = run_units(
@@ -299,4 +307,57 @@ def buzz_scans(
     out: dict[str, dict[float, list[float]]] = {n: {b: [] for b in cfg.dampings_nspm} for n in controllers}
     for u, value in zip(units, buzz, strict=True):
         out[u.controller][u.damping_nspm].append(value)
+    return out
+
+
+@dataclass(frozen=True)
+class _DepthUnit:
+    controller: str
+    damping_nspm: float
+    cfg: ZWidthConfig
+
+
+def _run_depth_unit(unit: _DepthUnit) -> tuple[float, float]:
+    return z_width_bracket(_named_controller(unit.controller), unit.cfg, unit.damping_nspm)
+
+
+#: {controller name: {damping (N s/m): {"depths": {depth (m): (lo, hi)}, "pooled": (lo, hi)}}}
+DepthSpread = dict[str, dict[float, dict]]
+
+
+def z_width_by_depth(
+    controllers: list[str],
+    depths_m: list[float],
+    cfg: ZWidthConfig | None = None,
+    jobs: int = 1,
+    progress: ProgressHook | None = None,
+) -> DepthSpread:
+    """How far each named benchmark controller's Z-width hangs on where its contact equilibrium falls.
+
+    At each wall damping of ``cfg``, the benchmark's bisection (``cfg``'s taps, its brackets (lo, hi)
+    N/m) with the taps moved to each depth of ``depths_m`` (m) in turn, and once more on one episode
+    that taps at every depth and pools their holds (``bench.zwidth.pooled_taps``). Every bisection is a
+    unit of its own on ``jobs`` workers. ``cfg`` defaults to the benchmark's ``ZWidthConfig()``."""
+    cfg = ZWidthConfig() if cfg is None else cfg
+    _check_controller_names(controllers)
+    depths = [check_positive(d, "tap depth") for d in depths_m]
+    per_depth = [replace(cfg, tap_depths_m=(d,) * len(cfg.tap_depths_m)) for d in depths]
+    cfgs = [*per_depth, pooled_taps(cfg, depths)]
+    units = [_DepthUnit(n, b, c) for n in controllers for b in cfg.dampings_nspm for c in cfgs]
+    brackets = run_units(
+        _run_depth_unit,
+        units,
+        jobs,
+        progress,
+        stage="Z-width by tap depth",
+        label=lambda u: f"{u.controller}, b={u.damping_nspm:g}",
+        cost=lambda u: u.cfg.episode_s,
+    )
+    out: DepthSpread = {}
+    it = iter(brackets)
+    for name in controllers:
+        out[name] = {}
+        for b in cfg.dampings_nspm:
+            got = [next(it) for _ in cfgs]
+            out[name][b] = {"depths": dict(zip(depths, got[:-1], strict=True)), "pooled": got[-1]}
     return out

@@ -8,20 +8,25 @@ the rendered force does not buzz: its RMS above a 20 Hz zero-phase low-pass stay
 quantisation and the loop delay) or bounces it off. The largest stable stiffness is found by
 bisection on log K between ``k_min_npm`` and ``k_max_npm``, at each wall damping of
 ``dampings_nspm``. The force is read at the servo rate, by a probe wrapped around the controller's own 1 kHz law.
+
+``tap_depths_m`` may list several depths: the taps then go to each in turn and the buzz is pooled over
+all their holds (``pooled_taps``). Whether a hold hunts through an encoder count depends on where its
+equilibrium falls between counts, which the depth and any static force offset move;
+``bench.compensation.z_width_by_depth`` measures how far the verdict hangs on it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from delta_gym.control import Controller
 from delta_gym.control.base import controller_env_kwargs
 from delta_gym.envs.haptic_env import DeltaHapticEnv
-from delta_gym.errors import check_positive
+from delta_gym.errors import DeltaInputError, check_positive
 from delta_gym.firmware.identification import zero_phase_lowpass
 from delta_gym.firmware.servo import ResidualLaw, ServoState
 from delta_gym.operator.tasks import TapTask
@@ -41,6 +46,7 @@ class ZWidthConfig:
     k_min_npm: float = 500.0
     k_max_npm: float = 64_000.0
     iterations: int = 6
+    tap_depths_m: tuple[float, ...] = (0.010,)
     episode_s: float = 2.4
     hold_s: float = 0.5
     settled_fraction: float = 0.5
@@ -50,6 +56,17 @@ class ZWidthConfig:
     @classmethod
     def quick(cls) -> ZWidthConfig:
         return cls(dampings_nspm=(0.0,), iterations=2, episode_s=1.2)
+
+
+def pooled_taps(cfg: ZWidthConfig, depths_m: Sequence[float]) -> ZWidthConfig:
+    """``cfg`` with one tap at each depth of ``depths_m`` (m) in one episode, their holds pooled; the
+    episode ends 0.1 s after the last tap, as the benchmark's two taps end in 2.4 s."""
+    depths = tuple(check_positive(d, "tap depth") for d in depths_m)
+    if not depths:
+        raise DeltaInputError("pooled_taps needs at least one tap depth")
+    task = TapTask(hold_s=cfg.hold_s)
+    cycle_s = 2 * task.press_s + task.hold_s + task.pause_s
+    return replace(cfg, tap_depths_m=depths, episode_s=len(depths) * cycle_s + 0.1)
 
 
 class _ForceProbe:
@@ -92,7 +109,7 @@ def tapped_wall_buzz_n(
 ) -> float:
     """Tap a wall of the given stiffness and damping; the buzz of its settled holds (N, ``wall_buzz_n``;
     infinite when the episode fails or the handle bounces off)."""
-    task = TapTask(stiffness_npm=stiffness_npm, damping_nspm=damping_nspm, hold_s=cfg.hold_s)
+    task = TapTask(stiffness_npm=stiffness_npm, damping_nspm=damping_nspm, depth_m=cfg.tap_depths_m, hold_s=cfg.hold_s)
     probe = _ForceProbe(getattr(controller, "residual_law", None))
     env = DeltaHapticEnv(
         task=task,

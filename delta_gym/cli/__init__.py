@@ -1,7 +1,7 @@
 """``delta-gym`` command line: one small function per subcommand, one module per group of them.
 
 The groups: ``model`` (workspace, paper, bench-model, urdf), ``device`` (validate, bench-sim,
-calibrate, identify), ``bench`` (bench, zwidth-scan, bench-env, soak), ``train`` (train,
+calibrate, identify), ``bench`` (bench, zwidth-scan, zwidth-depths, bench-env, soak), ``train`` (train,
 hyperparams, sweep, fit-law), ``distill``, ``record`` (curves, record) and ``firmware`` (bench-firmware,
 realtime); ``args`` checks arguments and ``common`` holds what the commands share. To add a
 subcommand, write ``def cmd_name(args) -> int`` in its group (import heavy modules inside it, so
@@ -23,6 +23,7 @@ from delta_gym.cli.bench import (
     add_bench_env,
     add_bench_learner,
     add_soak,
+    add_zwidth_depths,
     add_zwidth_scan,
 )
 from delta_gym.cli.device import add_bench_sim, add_calibrate, add_identify, add_validate
@@ -47,6 +48,7 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench,
     add_bench_compare,
     add_zwidth_scan,
+    add_zwidth_depths,
     add_export,
     add_curves,
     add_train,

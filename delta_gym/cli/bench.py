@@ -168,6 +168,58 @@ def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_zwidth_scan)
 
 
+# --- zwidth-depths --------------------------------------------------------------------------------
+
+
+def cmd_zwidth_depths(args: argparse.Namespace) -> int:
+    """The benchmark's Z-width with the taps at each of several depths, and pooled over them."""
+    out = check_outputs(args)
+    from delta_gym.bench.compensation import z_width_by_depth
+    from delta_gym.bench.zwidth import ZWidthConfig
+    from delta_gym.report.console import console, rich_progress
+    from delta_gym.report.zwidth import z_width_depth_png, z_width_depth_table
+
+    cfg = ZWidthConfig(dampings_nspm=tuple(args.dampings))
+    depths = [1e-3 * d for d in args.depths_mm]
+    with rich_progress(not args.no_progress) as progress:
+        spread = z_width_by_depth(args.controllers, depths, cfg, jobs=args.jobs, progress=progress)
+    console().print(z_width_depth_table(spread))
+    png = z_width_depth_png(spread, out / "zwidth_depths.png")
+    data = {
+        name: {
+            f"{b:g}": {
+                "depths_m": {f"{d:g}": list(br) for d, br in got["depths"].items()},
+                "pooled": list(got["pooled"]),
+            }
+            for b, got in per.items()
+        }
+        for name, per in spread.items()
+    }
+    (out / "zwidth_depths.json").write_text(json.dumps(data, indent=2, default=str) + "\n")
+    print(f"wrote {png} and {out / 'zwidth_depths.json'}")
+    return 0
+
+
+def add_zwidth_depths(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "zwidth-depths", help="the benchmark's Z-width with the taps at each of several depths, and pooled over them"
+    )
+    add_out(p)
+    p.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["analytic", "calibrated", "exact-statics"],
+        help="benchmark controller names (default: analytic calibrated exact-statics)",
+    )
+    p.add_argument(
+        "--depths-mm", type=finite_float, nargs="+", default=[8.0, 9.0, 10.0, 11.0, 12.0], help="tap depths (mm)"
+    )
+    p.add_argument("--dampings", type=finite_float, nargs="+", default=[0.0, 5.0], help="wall dampings (N s/m)")
+    _add_jobs(p)
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_zwidth_depths)
+
+
 # --- bench-env -----------------------------------------------------------------------------------
 
 

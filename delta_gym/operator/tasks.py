@@ -8,11 +8,12 @@ a robot and a task).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from delta_gym.errors import MotionGenerationError
+from delta_gym.errors import DeltaInputError, MotionGenerationError
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.trajectory import MinimumJerkPath, SpeedClass, hold_motion, reaching_motion
 from delta_gym.model.workspace import safe_points_in_ball, safe_segments
@@ -214,7 +215,9 @@ class FixedPointTask(Task):
 class TapTask(Task):
     """The operator taps a horizontal virtual wall: from ``start_m`` (default the workspace centre),
     down to ``depth_m`` into a wall ``gap_m`` below, a hold, back up and a pause, again and again.
-    No randomness: the Z-width benchmark bisects the wall's stiffness on the same taps."""
+    ``depth_m`` may be a sequence: the taps then go to each depth in turn (``bench.zwidth.pooled_taps``
+    taps at several, so that a Z-width does not hang on one contact equilibrium). No randomness: the
+    Z-width benchmark bisects the wall's stiffness on the same taps."""
 
     name = "tap"
 
@@ -225,7 +228,7 @@ class TapTask(Task):
         damping_nspm: float = 2.0,
         start_m: tuple[float, float, float] | None = None,
         gap_m: float = 0.01,
-        depth_m: float = 0.01,
+        depth_m: float | Sequence[float] = 0.01,
         press_s: float = 0.25,
         hold_s: float = 0.35,
         pause_s: float = 0.15,
@@ -233,7 +236,11 @@ class TapTask(Task):
         super().__init__(params)
         self.stiffness_npm, self.damping_nspm = stiffness_npm, damping_nspm
         self.start_m = np.array(WORKSPACE_CENTRE_M if start_m is None else start_m, dtype=float)
-        self.gap_m, self.depth_m = float(gap_m), float(depth_m)
+        self.gap_m = float(gap_m)
+        depths = np.atleast_1d(np.asarray(depth_m, dtype=float))
+        if depths.ndim != 1 or len(depths) == 0 or not np.all(np.isfinite(depths)) or np.any(depths <= 0.0):
+            raise DeltaInputError(f"depth_m must be a positive depth or a sequence of them (m), got {depth_m!r}")
+        self.depths_m = tuple(float(d) for d in depths)
         self.press_s, self.hold_s, self.pause_s = float(press_s), float(hold_s), float(pause_s)
 
     @property
@@ -241,11 +248,12 @@ class TapTask(Task):
         return float(self.start_m[2] - self.gap_m)
 
     def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
-        bottom = self.start_m - np.array([0.0, 0.0, self.gap_m + self.depth_m])
         targets, reaches, pauses = [], [], []
-        t = 0.0
+        t, tap = 0.0, 0
         while t < duration_s:
-            targets += [bottom, self.start_m]
+            depth = self.depths_m[tap % len(self.depths_m)]
+            targets += [self.start_m - np.array([0.0, 0.0, self.gap_m + depth]), self.start_m]
+            tap += 1
             reaches += [self.press_s, self.press_s]
             pauses += [self.hold_s, self.pause_s]
             t += 2 * self.press_s + self.hold_s + self.pause_s

@@ -32,6 +32,7 @@ RECIPES = {
     "forcesensor-asymmetric": ("sac", "sac_forcesensor_asymmetric"),
     "forcesensor-feedback": ("sac", "sac_forcesensor_feedback"),
     "sensorless-feedback": ("sac", "sac_sensorless_feedback"),
+    "sensorless-feedback-robust": ("sac", "sac_sensorless_feedback_robust"),
 }
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
 ZOO_KEYS = (

@@ -1,0 +1,43 @@
+# The sensorless residual over observer feedback for many operators (docs/sensorless-learning.md,
+# "The sensorless residual over observer feedback for many operators").
+# `delta-gym train --algo sac --recipe sensorless-feedback-robust` reads this file.
+# The `sensorless-feedback` recipe (sac_sensorless_feedback.yml) with the two changes of the
+# `sensorless-robust` recipe (sac_sensorless_robust.yml): every episode draws its operator from the Mix
+# world's ranges (operator.hand.ARM_RANGES), from a relaxed light arm to a firm heavy one, and the actor
+# reads the last 4 observations (40 ms at the 100 Hz control rate). Same law, critics, gates and
+# release cost. The device stays nominal.
+DeltaHapticMix-v0: &sensorless_feedback_robust
+  n_timesteps: 300000
+  n_envs: 2
+  normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0}
+  policy: delta_gym.training.asymmetric.AsymmetricSACPolicy
+  frame_stack: 4
+  learning_rate: 0.0003
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 500
+  gamma: 0.9
+  tau: 0.01
+  train_freq: 2
+  gradient_steps: 1
+  ent_coef: auto_0.01
+  target_entropy: -6.0
+  use_sde: false
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
+  env_kwargs:
+    compensator: calibrated
+    residual_law: force-feedback-observer
+    observer: true
+    randomize: false
+    release_speed_scale_mps: 0.005
+    contact_gate: {observe: false}
+    hand_gate: {release_force_n: 0.4, hold_s: 0.086, start_released: true, explain_residual: true}
+    soft_boundary: true
+    task_kwargs:
+      weights: {free: 0.5, flick: 0.25, long: 0.25}
+      let_go_probability: 0.4
+  env_wrapper: delta_gym.envs.privileged.PrivilegedObservation
+  callback:
+    - delta_gym.training.callbacks.ResidualZeroInit: {log_std_init: -2.0, verbose: 1}
+    - delta_gym.training.callbacks.HapticMetrics: {eval_freq: 20000}
+delta_gym:DeltaHapticMix-v0: *sensorless_feedback_robust
