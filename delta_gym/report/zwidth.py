@@ -1,11 +1,14 @@
-"""The buzz scan behind the Z-width (``delta-gym zwidth-scan``): a table and a plot of the buzz against
-the wall stiffness, per controller and wall damping, with the stability limit."""
+"""What lies behind a Z-width: the buzz scan (``delta-gym zwidth-scan``), a table and a plot of the
+buzz against the wall stiffness, per controller and wall damping, with the stability limit; and the
+Z-width by tap depth (``delta-gym zwidth-depths``), a table and a plot of its spread over the taps'
+contact equilibria."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
+import numpy as np
 from rich.table import Table
 
 from delta_gym.report.style import save_png, use_agg
@@ -62,8 +65,8 @@ def _npm(k: float) -> str:
 
 
 def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
-    """One row per controller and damping: the Z-width (N/m) with the taps at each depth, and pooled
-    over every depth in one episode."""
+    """One row per controller and damping: the Z-width (N/m) with the taps at each depth, their range
+    and median, and pooled over every depth in one episode."""
     first = next(iter(spread.values()))
     depths = list(next(iter(first.values()))["depths"])
     table = Table(title="Z-width by tap depth (N/m; the stiffest wall that held, bisection as in the benchmark)")
@@ -72,6 +75,7 @@ def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
     for d in depths:
         table.add_column(f"{1e3 * d:g} mm", justify="right")
     table.add_column("min-max", justify="right")
+    table.add_column("median", justify="right")
     table.add_column("pooled", justify="right")
     for name, per_damping in spread.items():
         for b, got in per_damping.items():
@@ -81,36 +85,67 @@ def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
                 f"{b:g}",
                 *(_npm(lo) for lo in los),
                 f"{_npm(min(los))}-{_npm(max(los))}",
+                _npm(float(np.median(los))),
                 f"[bold]{_npm(got['pooled'][0])}[/bold]",
             )
     return table
 
 
-def z_width_depth_png(spread: dict[str, dict[float, dict]], path: str | Path) -> Path:
-    """Z-width per tap depth (dots) and pooled over the depths (a bar), one panel per damping, one
-    column of dots per controller, on a log axis."""
+def z_width_depth_png(
+    spread: dict[str, dict[float, dict]], path: str | Path, benchmark_depth_m: float | None = 0.010
+) -> Path:
+    """Z-width per tap depth (dots, spread sideways in depth order; the benchmark's own depth a diamond)
+    and pooled over the depths (a bar), one panel per damping, one group per controller."""
     plt = use_agg()
     names = list(spread)
     dampings = sorted({b for per in spread.values() for b in per})
-    fig, axes = plt.subplots(1, len(dampings), figsize=(5.2 * len(dampings), 3.8), squeeze=False)
+    legend_in = 0.17 * (len(names) + 2) + 0.2
+    height = 3.4 + legend_in
+    fig, axes = plt.subplots(1, len(dampings), figsize=(5.2 * len(dampings), height), squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    top = max(
+        v
+        for per in spread.values()
+        for got in per.values()
+        for v in (*[lo for lo, _ in got["depths"].values()], got["pooled"][0])
+    )
     for ax, b in zip(axes[0], dampings, strict=True):
         for i, name in enumerate(names):
             got = spread[name].get(b)
             if got is None:
                 continue
             c = colors[i % len(colors)]
-            ax.bar(i, got["pooled"][0], width=0.6, color=c, alpha=0.35, label=f"{i + 1}: {name}")
-            los = [lo for lo, _ in got["depths"].values()]
-            ax.plot([i] * len(los), los, "o", ms=5, color=c, mec="black", mew=0.5)
-        ax.set_yscale("log")
+            ax.bar(i, got["pooled"][0], width=0.7, color=c, alpha=0.3, label=f"{i + 1}: {name}")
+            depths = list(got["depths"])
+            for j, d in enumerate(depths):
+                x = i + 0.5 * (j - (len(depths) - 1) / 2) / max(len(depths), 2)
+                marker = "D" if benchmark_depth_m is not None and math.isclose(d, benchmark_depth_m) else "o"
+                ax.plot(x, got["depths"][d][0], marker, ms=5 if marker == "o" else 6, color=c, mec="black", mew=0.6)
+        ax.set_ylim(0.0, 1.08 * top)
         ax.set_xticks(range(len(names)), [str(i + 1) for i in range(len(names))])
         ax.set_xlabel("controller (legend)")
         ax.set_ylabel("Z-width (N/m)")
-        ax.set_title(f"wall damping {b:g} N s/m: dots one tap depth each, bar all depths pooled", fontsize=8)
+        ax.set_title(f"wall damping {b:g} N s/m", fontsize=9)
+        ax.text(0.99, 0.02, "linear scale", transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.4")
     handles, labels = axes[0][0].get_legend_handles_labels()
+    dot = plt.Line2D(
+        [],
+        [],
+        ls="",
+        marker="o",
+        color="0.6",
+        mec="black",
+        mew=0.6,
+        label="one tap depth (left to right: shallow to deep)",
+    )
+    handles.append(dot)
+    labels.append(dot.get_label())
+    if benchmark_depth_m is not None:
+        dia = plt.Line2D([], [], ls="", marker="D", color="0.6", mec="black", mew=0.6)
+        handles.append(dia)
+        labels.append(f"the benchmark's depth ({1e3 * benchmark_depth_m:g} mm); bars: every depth pooled")
     fig.legend(handles, labels, loc="lower center", ncol=1, fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.06 * len(names), 1, 1))
+    fig.tight_layout(rect=(0, legend_in / height, 1, 1))
     out = save_png(fig, path, dpi=110)
     plt.close(fig)
     return out
