@@ -121,6 +121,8 @@ def test_z_width_by_depth_at_the_benchmark_depth_is_the_benchmark_z_width():
     assert got["depths"][0.010] == z_width_bracket(StaticController("analytic"), cfg, 0.0)
     for lo, hi in [*got["depths"].values(), got["pooled"]]:
         assert lo < hi
+    assert got["median"] == float(np.median([lo for lo, _ in got["depths"].values()]))
+    assert got["median_ci95"][0] <= got["median"] <= got["median_ci95"][1]
 
 
 def test_zwidth_depths_cli_refuses_unknown_controllers_and_bad_depths(tmp_path, capsys):

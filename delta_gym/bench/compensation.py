@@ -33,6 +33,8 @@ import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from delta_gym.bench import sections
 from delta_gym.bench.config import BENCH_SEED_BASE, BenchConfig  # noqa: F401  (public here too)
 from delta_gym.bench.parallel import run_units
@@ -46,6 +48,7 @@ from delta_gym.bench.sections import (  # noqa: F401  (the benchmark's public na
     grid_points,
     run_episode,
 )
+from delta_gym.bench.stats import bootstrap_ci
 from delta_gym.bench.zwidth import ZWidthConfig, pooled_taps, tapped_wall_buzz_n, z_width_bracket
 from delta_gym.control import Controller, FeedforwardController, ResidualPolicyController, StaticController
 from delta_gym.control.dynamics_ff import FittedLawController, IdentifiedDynamicsController
@@ -321,7 +324,9 @@ def _run_depth_unit(unit: _DepthUnit) -> tuple[float, float]:
     return z_width_bracket(_named_controller(unit.controller), unit.cfg, unit.damping_nspm)
 
 
-#: {controller name: {damping (N s/m): {"depths": {depth (m): (lo, hi)}, "pooled": (lo, hi)}}}
+#: {controller name: {damping (N s/m): {"depths": {depth (m): (lo, hi)}, "pooled": (lo, hi), "median": N/m,
+#: "median_ci95": [lo, hi]}}}: the brackets of each bisection, the median over the depths of their
+#: stiffest stable walls and its bootstrap interval over the depths.
 DepthSpread = dict[str, dict[float, dict]]
 
 
@@ -336,7 +341,8 @@ def z_width_by_depth(
 
     At each wall damping of ``cfg``, the benchmark's bisection (``cfg``'s taps, its brackets (lo, hi)
     N/m) with the taps moved to each depth of ``depths_m`` (m) in turn, and once more on one episode
-    that taps at every depth and pools their holds (``bench.zwidth.pooled_taps``). Every bisection is a
+    that taps at every depth and pools their holds (``bench.zwidth.pooled_taps``); the median over the
+    depths with its bootstrap interval (``bench.stats.bootstrap_ci``, the depths resampled). Every bisection is a
     unit of its own on ``jobs`` workers. ``cfg`` defaults to the benchmark's ``ZWidthConfig()``."""
     cfg = ZWidthConfig() if cfg is None else cfg
     _check_controller_names(controllers)
@@ -359,5 +365,15 @@ def z_width_by_depth(
         out[name] = {}
         for b in cfg.dampings_nspm:
             got = [next(it) for _ in cfgs]
-            out[name][b] = {"depths": dict(zip(depths, got[:-1], strict=True)), "pooled": got[-1]}
+            los = np.array([lo for lo, _ in got[:-1]])
+            out[name][b] = {
+                "depths": dict(zip(depths, got[:-1], strict=True)),
+                "pooled": got[-1],
+                "median": float(np.median(los)),
+                "median_ci95": bootstrap_ci(f"zwidth-depths/{name}/{b:g}", _median, los),
+            }
     return out
+
+
+def _median(x: np.ndarray) -> np.ndarray:
+    return np.median(x, axis=1)

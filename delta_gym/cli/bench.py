@@ -190,6 +190,8 @@ def cmd_zwidth_depths(args: argparse.Namespace) -> int:
             f"{b:g}": {
                 "depths_m": {f"{d:g}": list(br) for d, br in got["depths"].items()},
                 "pooled": list(got["pooled"]),
+                "median": got["median"],
+                "median_ci95": got["median_ci95"],
             }
             for b, got in per.items()
         }

@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
 from rich.table import Table
 
 from delta_gym.report.style import save_png, use_agg
@@ -65,8 +64,8 @@ def _npm(k: float) -> str:
 
 
 def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
-    """One row per controller and damping: the Z-width (N/m) with the taps at each depth, their range
-    and median, and pooled over every depth in one episode."""
+    """One row per controller and damping: the Z-width (N/m) with the taps at each depth, their range,
+    their median with its bootstrap interval, and pooled over every depth in one episode."""
     first = next(iter(spread.values()))
     depths = list(next(iter(first.values()))["depths"])
     table = Table(title="Z-width by tap depth (N/m; the stiffest wall that held, bisection as in the benchmark)")
@@ -75,7 +74,7 @@ def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
     for d in depths:
         table.add_column(f"{1e3 * d:g} mm", justify="right")
     table.add_column("min-max", justify="right")
-    table.add_column("median", justify="right")
+    table.add_column("median (95 % interval)", justify="right")
     table.add_column("pooled", justify="right")
     for name, per_damping in spread.items():
         for b, got in per_damping.items():
@@ -85,7 +84,7 @@ def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
                 f"{b:g}",
                 *(_npm(lo) for lo in los),
                 f"{_npm(min(los))}-{_npm(max(los))}",
-                _npm(float(np.median(los))),
+                f"{_npm(got['median'])} ({_npm(got['median_ci95'][0])}-{_npm(got['median_ci95'][1])})",
                 f"[bold]{_npm(got['pooled'][0])}[/bold]",
             )
     return table
