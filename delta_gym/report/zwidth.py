@@ -93,8 +93,9 @@ def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
 def z_width_depth_png(
     spread: dict[str, dict[float, dict]], path: str | Path, benchmark_depth_m: float | None = 0.010
 ) -> Path:
-    """Z-width per tap depth (dots, spread sideways in depth order; the benchmark's own depth a diamond)
-    and pooled over the depths (a bar), one panel per damping, one group per controller."""
+    """Z-width against the tap depth, one line per controller (dashed at the same colour: pooled over
+    every depth; equal lines show as one inside another), one panel per damping; the benchmark's own
+    depth a dotted vertical line."""
     plt = use_agg()
     names = list(spread)
     dampings = sorted({b for per in spread.values() for b in per})
@@ -102,47 +103,41 @@ def z_width_depth_png(
     height = 3.4 + legend_in
     fig, axes = plt.subplots(1, len(dampings), figsize=(5.2 * len(dampings), height), squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    top = max(
-        v
-        for per in spread.values()
-        for got in per.values()
-        for v in (*[lo for lo, _ in got["depths"].values()], got["pooled"][0])
-    )
     for ax, b in zip(axes[0], dampings, strict=True):
         for i, name in enumerate(names):
             got = spread[name].get(b)
             if got is None:
                 continue
             c = colors[i % len(colors)]
-            ax.bar(i, got["pooled"][0], width=0.7, color=c, alpha=0.3, label=f"{i + 1}: {name}")
-            depths = list(got["depths"])
-            for j, d in enumerate(depths):
-                x = i + 0.5 * (j - (len(depths) - 1) / 2) / max(len(depths), 2)
-                marker = "D" if benchmark_depth_m is not None and math.isclose(d, benchmark_depth_m) else "o"
-                ax.plot(x, got["depths"][d][0], marker, ms=5 if marker == "o" else 6, color=c, mec="black", mew=0.6)
-        ax.set_ylim(0.0, 1.08 * top)
-        ax.set_xticks(range(len(names)), [str(i + 1) for i in range(len(names))])
-        ax.set_xlabel("controller (legend)")
+            depths_mm = [1e3 * d for d in got["depths"]]
+            # Earlier lines wider and under the later ones, so that equal lines show as a halo.
+            wide = (len(names) - 1 - i) / max(len(names) - 1, 1)
+            ax.plot(
+                depths_mm,
+                [lo for lo, _ in got["depths"].values()],
+                "o-",
+                ms=4 + 4 * wide,
+                lw=1.0 + 3.0 * wide,
+                color=c,
+                zorder=2 + i,
+                label=name,
+            )
+            ax.axhline(got["pooled"][0], ls="--", lw=1, color=c)
+        if benchmark_depth_m is not None:
+            ax.axvline(1e3 * benchmark_depth_m, ls=":", lw=1, color="black")
+        ax.set_ylim(bottom=0.0)
+        ax.set_xlabel("tap depth into the wall (mm)")
         ax.set_ylabel("Z-width (N/m)")
         ax.set_title(f"wall damping {b:g} N s/m", fontsize=9)
-        ax.text(0.99, 0.02, "linear scale", transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.4")
     handles, labels = axes[0][0].get_legend_handles_labels()
-    dot = plt.Line2D(
-        [],
-        [],
-        ls="",
-        marker="o",
-        color="0.6",
-        mec="black",
-        mew=0.6,
-        label="one tap depth (left to right: shallow to deep)",
-    )
-    handles.append(dot)
-    labels.append(dot.get_label())
+    extra = [(plt.Line2D([], [], ls="--", lw=1, color="0.4"), "pooled over every depth (one episode)")]
     if benchmark_depth_m is not None:
-        dia = plt.Line2D([], [], ls="", marker="D", color="0.6", mec="black", mew=0.6)
-        handles.append(dia)
-        labels.append(f"the benchmark's depth ({1e3 * benchmark_depth_m:g} mm); bars: every depth pooled")
+        extra.append(
+            (plt.Line2D([], [], ls=":", lw=1, color="black"), f"the benchmark's depth ({1e3 * benchmark_depth_m:g} mm)")
+        )
+    for h, lab in extra:
+        handles.append(h)
+        labels.append(lab)
     fig.legend(handles, labels, loc="lower center", ncol=1, fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, legend_in / height, 1, 1))
     out = save_png(fig, path, dpi=110)
