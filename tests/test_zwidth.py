@@ -132,3 +132,20 @@ def test_zwidth_depths_cli_refuses_unknown_controllers_and_bad_depths(tmp_path, 
     assert "unknown controllers" in capsys.readouterr().err
     assert main(["zwidth-depths", "--depths-mm", "-1", "--out", str(tmp_path)]) == 2
     assert "tap depth" in capsys.readouterr().err
+
+
+def test_taps_up_press_into_a_ceiling_and_the_probe_reads_its_push():
+    import pytest
+
+    from delta_gym.bench.zwidth import tapped_wall_buzz_n
+    from delta_gym.errors import DeltaInputError
+
+    task = TapTask(direction="up", gap_m=0.01, depth_m=0.01)
+    path = task.sample(np.random.default_rng(0), 1.2).motion.sample_many(np.linspace(0.0, 1.2, 241))[0]
+    assert task.wall_z_m == pytest.approx(task.start_m[2] + 0.01)
+    assert np.isclose(path[:, 2].max(), task.wall_z_m + 0.01) and task.wall_normal[2] == -1.0
+    # A soft ceiling pressed from below holds: the probe reads the wall's push along its normal.
+    cfg = ZWidthConfig(tap_direction="up", episode_s=1.2)
+    assert tapped_wall_buzz_n(StaticController("calibrated"), 2000.0, 0.0, cfg) <= cfg.buzz_limit_n
+    with pytest.raises(DeltaInputError):
+        TapTask(direction="sideways")

@@ -12,7 +12,9 @@ bisection on log K between ``k_min_npm`` and ``k_max_npm``, at each wall damping
 ``tap_depths_m`` may list several depths: the taps then go to each in turn and the buzz is pooled over
 all their holds (``pooled_taps``). Whether a hold hunts through an encoder count depends on where its
 equilibrium falls between counts, which the depth and any static force offset move;
-``bench.compensation.z_width_by_depth`` measures how far the verdict hangs on it.
+``bench.compensation.z_width_by_depth`` measures how far the verdict hangs on it. With
+``tap_direction="up"`` the hand taps a ceiling instead of a floor, where a static force error that
+leans on the floor pulls the handle off.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ class ZWidthConfig:
     k_max_npm: float = 64_000.0
     iterations: int = 6
     tap_depths_m: tuple[float, ...] = (0.010,)
+    tap_direction: str = "down"
     episode_s: float = 2.4
     hold_s: float = 0.5
     settled_fraction: float = 0.5
@@ -70,11 +73,12 @@ def pooled_taps(cfg: ZWidthConfig, depths_m: Sequence[float]) -> ZWidthConfig:
 
 
 class _ForceProbe:
-    """A residual law that records the rendered normal force every servo tick, then defers to the
-    controller's own law (if any)."""
+    """A residual law that records the rendered force along the wall's normal every servo tick, then
+    defers to the controller's own law (if any)."""
 
-    def __init__(self, inner: ResidualLaw | None) -> None:
+    def __init__(self, inner: ResidualLaw | None, normal: np.ndarray | None = None) -> None:
         self.inner = inner
+        self.normal = np.array([0.0, 0.0, 1.0]) if normal is None else np.asarray(normal, dtype=float)
         self.time_s: list[float] = []
         self.force_n: list[float] = []
 
@@ -85,7 +89,7 @@ class _ForceProbe:
 
     def torque(self, state: ServoState) -> np.ndarray:
         self.time_s.append(state.time_s)
-        self.force_n.append(float(state.f_des_n[2]))
+        self.force_n.append(float(np.dot(state.f_des_n, self.normal)))
         return self.inner.torque(state) if self.inner is not None else np.zeros(3)
 
 
@@ -109,8 +113,14 @@ def tapped_wall_buzz_n(
 ) -> float:
     """Tap a wall of the given stiffness and damping; the buzz of its settled holds (N, ``wall_buzz_n``;
     infinite when the episode fails or the handle bounces off)."""
-    task = TapTask(stiffness_npm=stiffness_npm, damping_nspm=damping_nspm, depth_m=cfg.tap_depths_m, hold_s=cfg.hold_s)
-    probe = _ForceProbe(getattr(controller, "residual_law", None))
+    task = TapTask(
+        stiffness_npm=stiffness_npm,
+        damping_nspm=damping_nspm,
+        depth_m=cfg.tap_depths_m,
+        hold_s=cfg.hold_s,
+        direction=cfg.tap_direction,
+    )
+    probe = _ForceProbe(getattr(controller, "residual_law", None), task.wall_normal)
     env = DeltaHapticEnv(
         task=task,
         calibration=calibration,

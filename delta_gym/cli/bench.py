@@ -179,12 +179,14 @@ def cmd_zwidth_depths(args: argparse.Namespace) -> int:
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.zwidth import z_width_depth_png, z_width_depth_table
 
-    cfg = ZWidthConfig(dampings_nspm=tuple(args.dampings))
+    cfg = ZWidthConfig(dampings_nspm=tuple(args.dampings), tap_direction=args.direction)
     depths = [1e-3 * d for d in args.depths_mm]
+    wall = WALL_NAMES[args.direction]
     with rich_progress(not args.no_progress) as progress:
         spread = z_width_by_depth(args.controllers, depths, cfg, jobs=args.jobs, progress=progress)
-    console().print(z_width_depth_table(spread))
-    png = z_width_depth_png(spread, out / "zwidth_depths.png")
+    console().print(z_width_depth_table(spread, wall))
+    bench_depth = ZWidthConfig().tap_depths_m[0] if args.direction == ZWidthConfig().tap_direction else None
+    png = z_width_depth_png(spread, out / "zwidth_depths.png", benchmark_depth_m=bench_depth, wall=wall)
     data = {
         name: {
             f"{b:g}": {
@@ -197,6 +199,7 @@ def cmd_zwidth_depths(args: argparse.Namespace) -> int:
         }
         for name, per in spread.items()
     }
+    data = {"direction": args.direction, "controllers": data}
     (out / "zwidth_depths.json").write_text(json.dumps(data, indent=2, default=str) + "\n")
     print(f"wrote {png} and {out / 'zwidth_depths.json'}")
     return 0
@@ -217,9 +220,19 @@ def add_zwidth_depths(sub: argparse._SubParsersAction) -> None:
         "--depths-mm", type=finite_float, nargs="+", default=[8.0, 9.0, 10.0, 11.0, 12.0], help="tap depths (mm)"
     )
     p.add_argument("--dampings", type=finite_float, nargs="+", default=[0.0, 5.0], help="wall dampings (N s/m)")
+    p.add_argument(
+        "--direction",
+        choices=tuple(WALL_NAMES),
+        default="down",
+        help="tap down into a floor (the benchmark's) or up into a ceiling",
+    )
     _add_jobs(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_zwidth_depths)
+
+
+#: The wall a tap direction meets, for titles.
+WALL_NAMES = {"down": "floor", "up": "ceiling"}
 
 
 # --- bench-env -----------------------------------------------------------------------------------

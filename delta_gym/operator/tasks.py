@@ -212,9 +212,15 @@ class FixedPointTask(Task):
         return Episode(self.point_m.copy(), MinimumJerkPath.hold(self.point_m, duration_s), FreeSpace())
 
 
+#: The directions a ``TapTask`` taps in, and the z of its wall's normal (the floor faces up).
+TAP_DIRECTIONS = {"down": 1.0, "up": -1.0}
+
+
 class TapTask(Task):
     """The operator taps a horizontal virtual wall: from ``start_m`` (default the workspace centre),
-    down to ``depth_m`` into a wall ``gap_m`` below, a hold, back up and a pause, again and again.
+    down to ``depth_m`` into a wall ``gap_m`` below, a hold, back up and a pause, again and again;
+    with ``direction="up"``, up into a ceiling ``gap_m`` above (a static force error that presses
+    the handle into a floor pulls it off a ceiling).
     ``depth_m`` may be a sequence: the taps then go to each depth in turn (``bench.zwidth.pooled_taps``
     taps at several, so that a Z-width does not hang on one contact equilibrium). No randomness: the
     Z-width benchmark bisects the wall's stiffness on the same taps."""
@@ -232,8 +238,12 @@ class TapTask(Task):
         press_s: float = 0.25,
         hold_s: float = 0.35,
         pause_s: float = 0.15,
+        direction: str = "down",
     ) -> None:
         super().__init__(params)
+        if direction not in TAP_DIRECTIONS:
+            raise DeltaInputError(f"direction must be one of {tuple(TAP_DIRECTIONS)}, got {direction!r}")
+        self.direction = direction
         self.stiffness_npm, self.damping_nspm = stiffness_npm, damping_nspm
         self.start_m = np.array(WORKSPACE_CENTRE_M if start_m is None else start_m, dtype=float)
         self.gap_m = float(gap_m)
@@ -244,21 +254,26 @@ class TapTask(Task):
         self.press_s, self.hold_s, self.pause_s = float(press_s), float(hold_s), float(pause_s)
 
     @property
+    def wall_normal(self) -> np.ndarray:
+        """The wall's unit normal, pointing to its free side (towards the start)."""
+        return np.array([0.0, 0.0, TAP_DIRECTIONS[self.direction]])
+
+    @property
     def wall_z_m(self) -> float:
-        return float(self.start_m[2] - self.gap_m)
+        return float(self.start_m[2] - TAP_DIRECTIONS[self.direction] * self.gap_m)
 
     def sample(self, rng: np.random.Generator, duration_s: float) -> Episode:
         targets, reaches, pauses = [], [], []
         t, tap = 0.0, 0
         while t < duration_s:
             depth = self.depths_m[tap % len(self.depths_m)]
-            targets += [self.start_m - np.array([0.0, 0.0, self.gap_m + depth]), self.start_m]
+            targets += [self.start_m - (self.gap_m + depth) * self.wall_normal, self.start_m]
             tap += 1
             reaches += [self.press_s, self.press_s]
             pauses += [self.hold_s, self.pause_s]
             t += 2 * self.press_s + self.hold_s + self.pause_s
         motion = MinimumJerkPath.from_reaches(self.start_m, targets, reaches, pauses)
-        wall = VirtualWall([0.0, 0.0, self.wall_z_m], [0.0, 0.0, 1.0], self.stiffness_npm, self.damping_nspm)
+        wall = VirtualWall([0.0, 0.0, self.wall_z_m], self.wall_normal, self.stiffness_npm, self.damping_nspm)
         return Episode(self.start_m.copy(), motion, wall)
 
 

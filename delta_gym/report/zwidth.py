@@ -63,12 +63,14 @@ def _npm(k: float) -> str:
     return "inf" if math.isinf(k) else f"{k:,.0f}"
 
 
-def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
+def z_width_depth_table(spread: dict[str, dict[float, dict]], wall: str = "floor") -> Table:
     """One row per controller and damping: the Z-width (N/m) with the taps at each depth, their range,
     their median with its bootstrap interval, and pooled over every depth in one episode."""
     first = next(iter(spread.values()))
     depths = list(next(iter(first.values()))["depths"])
-    table = Table(title="Z-width by tap depth (N/m; the stiffest wall that held, bisection as in the benchmark)")
+    table = Table(
+        title=f"Z-width by tap depth into a {wall} (N/m; the stiffest wall that held, bisection as in the benchmark)"
+    )
     table.add_column("controller")
     table.add_column("b (N s/m)", justify="right")
     for d in depths:
@@ -91,7 +93,7 @@ def z_width_depth_table(spread: dict[str, dict[float, dict]]) -> Table:
 
 
 def z_width_depth_png(
-    spread: dict[str, dict[float, dict]], path: str | Path, benchmark_depth_m: float | None = 0.010
+    spread: dict[str, dict[float, dict]], path: str | Path, benchmark_depth_m: float | None = 0.010, wall: str = "floor"
 ) -> Path:
     """Z-width against the tap depth, one line per controller (dashed at the same colour: pooled over
     every depth; equal lines show as one inside another), one panel per damping; the benchmark's own
@@ -126,7 +128,7 @@ def z_width_depth_png(
         if benchmark_depth_m is not None:
             ax.axvline(1e3 * benchmark_depth_m, ls=":", lw=1, color="black")
         ax.set_ylim(bottom=0.0)
-        ax.set_xlabel("tap depth into the wall (mm)")
+        ax.set_xlabel(f"tap depth into the {wall} (mm)")
         ax.set_ylabel("Z-width (N/m)")
         ax.set_title(f"wall damping {b:g} N s/m", fontsize=9)
     handles, labels = axes[0][0].get_legend_handles_labels()
