@@ -176,18 +176,20 @@ def cmd_zwidth_depths(args: argparse.Namespace) -> int:
     out = check_outputs(args)
     from delta_gym.bench.compensation import z_width_by_depth
     from delta_gym.bench.zwidth import ZWidthConfig
+    from delta_gym.operator.tasks import TAP_WALLS
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.zwidth import z_width_depth_png, z_width_depth_table
 
+    bench = ZWidthConfig()
     cfg = ZWidthConfig(dampings_nspm=tuple(args.dampings), tap_direction=args.direction)
     depths = [1e-3 * d for d in args.depths_mm]
-    wall = WALL_NAMES[args.direction]
+    wall = TAP_WALLS[args.direction]
     with rich_progress(not args.no_progress) as progress:
         spread = z_width_by_depth(args.controllers, depths, cfg, jobs=args.jobs, progress=progress)
     console().print(z_width_depth_table(spread, wall))
-    bench_depth = ZWidthConfig().tap_depths_m[0] if args.direction == ZWidthConfig().tap_direction else None
+    bench_depth = bench.tap_depths_m[0] if args.direction == bench.tap_direction else None  # the benchmark's own taps
     png = z_width_depth_png(spread, out / "zwidth_depths.png", benchmark_depth_m=bench_depth, wall=wall)
-    data = {
+    per_controller = {
         name: {
             f"{b:g}": {
                 "depths_m": {f"{d:g}": list(br) for d, br in got["depths"].items()},
@@ -199,13 +201,15 @@ def cmd_zwidth_depths(args: argparse.Namespace) -> int:
         }
         for name, per in spread.items()
     }
-    data = {"direction": args.direction, "controllers": data}
+    data = {"direction": args.direction, "controllers": per_controller}
     (out / "zwidth_depths.json").write_text(json.dumps(data, indent=2, default=str) + "\n")
     print(f"wrote {png} and {out / 'zwidth_depths.json'}")
     return 0
 
 
 def add_zwidth_depths(sub: argparse._SubParsersAction) -> None:
+    from delta_gym.operator.tasks import TAP_DIRECTIONS
+
     p = sub.add_parser(
         "zwidth-depths", help="the benchmark's Z-width with the taps at each of several depths, and pooled over them"
     )
@@ -222,17 +226,13 @@ def add_zwidth_depths(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dampings", type=finite_float, nargs="+", default=[0.0, 5.0], help="wall dampings (N s/m)")
     p.add_argument(
         "--direction",
-        choices=tuple(WALL_NAMES),
+        choices=tuple(TAP_DIRECTIONS),
         default="down",
         help="tap down into a floor (the benchmark's) or up into a ceiling",
     )
     _add_jobs(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_zwidth_depths)
-
-
-#: The wall a tap direction meets, for titles.
-WALL_NAMES = {"down": "floor", "up": "ceiling"}
 
 
 # --- bench-env -----------------------------------------------------------------------------------

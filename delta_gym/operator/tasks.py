@@ -214,6 +214,8 @@ class FixedPointTask(Task):
 
 #: The directions a ``TapTask`` taps in, and the z of its wall's normal (the floor faces up).
 TAP_DIRECTIONS = {"down": 1.0, "up": -1.0}
+#: The wall each direction meets.
+TAP_WALLS = {"down": "floor", "up": "ceiling"}
 
 
 class TapTask(Task):
