@@ -148,15 +148,20 @@ def cmd_zwidth_scan(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("zwidth-scan", help="buzz of a tapped wall over a grid of stiffnesses (what Z-width bisects)")
-    add_out(p)
+def _add_zwidth_controllers(p: argparse.ArgumentParser) -> None:
+    """The ``--controllers`` of the Z-width diagnostics: benchmark controller names, the static three by default."""
     p.add_argument(
         "--controllers",
         nargs="+",
         default=["analytic", "calibrated", "exact-statics"],
         help="benchmark controller names (default: analytic calibrated exact-statics)",
     )
+
+
+def add_zwidth_scan(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("zwidth-scan", help="buzz of a tapped wall over a grid of stiffnesses (what Z-width bisects)")
+    add_out(p)
+    _add_zwidth_controllers(p)
     p.add_argument("--k-min", type=finite_float, default=15_000.0, help="smallest stiffness (N/m)")
     p.add_argument("--k-max", type=finite_float, default=60_000.0, help="largest stiffness (N/m)")
     p.add_argument("--points", type=int_at_least(2), default=10, help="stiffnesses, log-spaced")
@@ -214,12 +219,7 @@ def add_zwidth_depths(sub: argparse._SubParsersAction) -> None:
         "zwidth-depths", help="the benchmark's Z-width with the taps at each of several depths, and pooled over them"
     )
     add_out(p)
-    p.add_argument(
-        "--controllers",
-        nargs="+",
-        default=["analytic", "calibrated", "exact-statics"],
-        help="benchmark controller names (default: analytic calibrated exact-statics)",
-    )
+    _add_zwidth_controllers(p)
     p.add_argument(
         "--depths-mm", type=finite_float, nargs="+", default=[8.0, 9.0, 10.0, 11.0, 12.0], help="tap depths (mm)"
     )
