@@ -149,3 +149,18 @@ def test_taps_up_press_into_a_ceiling_and_the_probe_reads_its_push():
     assert tapped_wall_buzz_n(StaticController("calibrated"), 2000.0, 0.0, cfg) <= cfg.buzz_limit_n
     with pytest.raises(DeltaInputError):
         TapTask(direction="sideways")
+
+
+def test_zwidth_depths_cli_writes_its_table_figure_and_json(tmp_path, capsys):
+    import json
+
+    from delta_gym.cli import main
+
+    args = ["zwidth-depths", "--controllers", "analytic", "--depths-mm", "10", "--dampings", "0"]
+    assert main([*args, "--direction", "up", "--no-progress", "--out", str(tmp_path)]) == 0
+    assert "into a ceiling" in " ".join(capsys.readouterr().out.split())  # the title, however it wraps
+    data = json.loads((tmp_path / "zwidth_depths.json").read_text())
+    got = data["controllers"]["analytic"]["0"]
+    assert data["direction"] == "up" and list(got["depths_m"]) == ["0.01"]
+    lo, hi = got["depths_m"]["0.01"]
+    assert 0.0 <= lo < hi and got["median"] == lo and (tmp_path / "zwidth_depths.png").stat().st_size > 0
