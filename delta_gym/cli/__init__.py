@@ -23,8 +23,6 @@ from delta_gym.cli.bench import (
     add_bench_env,
     add_bench_learner,
     add_soak,
-    add_zwidth_depths,
-    add_zwidth_scan,
 )
 from delta_gym.cli.device import add_bench_sim, add_calibrate, add_identify, add_validate
 from delta_gym.cli.distill import add_distill
@@ -33,6 +31,7 @@ from delta_gym.cli.firmware import add_bench_firmware, add_realtime
 from delta_gym.cli.model import add_bench_model, add_paper, add_urdf, add_workspace
 from delta_gym.cli.record import add_curves, add_record
 from delta_gym.cli.train import add_fit_law, add_hyperparams, add_sweep, add_train
+from delta_gym.cli.zwidth import add_zwidth_depths, add_zwidth_scan
 from delta_gym.errors import DeltaInputError
 
 __all__ = ["SUBCOMMANDS", "build_parser", "main"]

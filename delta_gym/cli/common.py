@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from delta_gym.cli.args import check_output_dir, check_output_file
+from delta_gym.cli.args import check_output_dir, check_output_file, positive_int
 
 DEFAULT_OUT_ROOT = Path("out")
 
@@ -93,3 +93,14 @@ def warn_untrusted_policy(args: argparse.Namespace) -> bool:
         "(--trust silences this)\n"
     )
     return True
+
+
+def add_jobs(p: argparse.ArgumentParser) -> None:
+    from delta_gym.bench.parallel import default_jobs
+
+    p.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=default_jobs(),
+        help="worker processes (default: every core, here %(default)s); the results are the same for any count",
+    )
