@@ -268,16 +268,20 @@ class _ScanUnit:
     cfg: ZWidthConfig
 
 
-def _named_controller(name: str) -> Controller:
-    """The benchmark controller called ``name``, built once per worker process."""
+def _scan_controllers() -> list[Controller]:
+    """The benchmark's controllers for the Z-width diagnostics, built once per process."""
     key = ("scan", False)
     if key not in _WORKER_CONTROLLERS:
         _WORKER_CONTROLLERS[key] = default_controllers()
-    return next(c for c in _WORKER_CONTROLLERS[key] if c.name == name)
+    return _WORKER_CONTROLLERS[key]
+
+
+def _named_controller(name: str) -> Controller:
+    return next(c for c in _scan_controllers() if c.name == name)
 
 
 def _check_controller_names(controllers: list[str]) -> None:
-    known = [c.name for c in default_controllers()]
+    known = [c.name for c in _scan_controllers()]
     missing = [n for n in controllers if n not in known]
     if missing:
         raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")
@@ -347,7 +351,7 @@ def z_width_by_depth(
     cfg = ZWidthConfig() if cfg is None else cfg
     _check_controller_names(controllers)
     depths = [check_positive(d, "tap depth") for d in depths_m]
-    per_depth = [replace(cfg, tap_depths_m=(d,) * len(cfg.tap_depths_m)) for d in depths]
+    per_depth = [replace(cfg, tap_depths_m=(d,)) for d in depths]
     cfgs = [*per_depth, pooled_taps(cfg, depths)]
     units = [_DepthUnit(n, b, c) for n in controllers for b in cfg.dampings_nspm for c in cfgs]
     brackets = run_units(

@@ -67,18 +67,16 @@ def pooled_taps(cfg: ZWidthConfig, depths_m: Sequence[float]) -> ZWidthConfig:
     depths = tuple(check_positive(d, "tap depth") for d in depths_m)
     if not depths:
         raise DeltaInputError("pooled_taps needs at least one tap depth")
-    task = TapTask(hold_s=cfg.hold_s)
-    cycle_s = 2 * task.press_s + task.hold_s + task.pause_s
-    return replace(cfg, tap_depths_m=depths, episode_s=len(depths) * cycle_s + 0.1)
+    return replace(cfg, tap_depths_m=depths, episode_s=len(depths) * TapTask(hold_s=cfg.hold_s).cycle_s + 0.1)
 
 
 class _ForceProbe:
     """A residual law that records the rendered force along the wall's normal every servo tick, then
     defers to the controller's own law (if any)."""
 
-    def __init__(self, inner: ResidualLaw | None, normal: np.ndarray | None = None) -> None:
+    def __init__(self, inner: ResidualLaw | None, normal=(0.0, 0.0, 1.0)) -> None:
         self.inner = inner
-        self.normal = np.array([0.0, 0.0, 1.0]) if normal is None else np.asarray(normal, dtype=float)
+        self.normal = tuple(float(v) for v in normal)
         self.time_s: list[float] = []
         self.force_n: list[float] = []
 
@@ -89,7 +87,9 @@ class _ForceProbe:
 
     def torque(self, state: ServoState) -> np.ndarray:
         self.time_s.append(state.time_s)
-        self.force_n.append(float(np.dot(state.f_des_n, self.normal)))
+        fx, fy, fz = state.floats("f_des_n")  # plain floats: this runs every servo tick
+        nx, ny, nz = self.normal
+        self.force_n.append(fx * nx + fy * ny + fz * nz)
         return self.inner.torque(state) if self.inner is not None else np.zeros(3)
 
 
@@ -137,12 +137,11 @@ def tapped_wall_buzz_n(
     finally:
         env.close()
     t, f = np.asarray(probe.time_s), np.asarray(probe.force_n)
-    cycle = 2 * task.press_s + task.hold_s + task.pause_s
     settled = np.zeros(len(t), dtype=bool)
     start = task.press_s + (1.0 - cfg.settled_fraction) * task.hold_s
     while start < cfg.episode_s:
         settled |= (t >= start) & (t <= start + cfg.settled_fraction * task.hold_s)
-        start += cycle
+        start += task.cycle_s
     return wall_buzz_n(f, settled, cfg.contact_fraction, env.dt_s)
 
 

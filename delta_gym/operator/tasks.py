@@ -256,6 +256,11 @@ class TapTask(Task):
         self.press_s, self.hold_s, self.pause_s = float(press_s), float(hold_s), float(pause_s)
 
     @property
+    def cycle_s(self) -> float:
+        """One tap: the press, the hold, the lift and the pause (s)."""
+        return 2 * self.press_s + self.hold_s + self.pause_s
+
+    @property
     def wall_normal(self) -> np.ndarray:
         """The wall's unit normal, pointing to its free side (towards the start)."""
         return np.array([0.0, 0.0, TAP_DIRECTIONS[self.direction]])
@@ -273,7 +278,7 @@ class TapTask(Task):
             tap += 1
             reaches += [self.press_s, self.press_s]
             pauses += [self.hold_s, self.pause_s]
-            t += 2 * self.press_s + self.hold_s + self.pause_s
+            t += self.cycle_s
         motion = MinimumJerkPath.from_reaches(self.start_m, targets, reaches, pauses)
         wall = VirtualWall([0.0, 0.0, self.wall_z_m], self.wall_normal, self.stiffness_npm, self.damping_nspm)
         return Episode(self.start_m.copy(), motion, wall)
