@@ -7,7 +7,8 @@ A device controller has up to three parts, as on a real haptic device:
   ``analytic`` (the paper's eq. 19), ``calibrated`` (masses identified from holding data) or
   ``exact`` (the simulated device's own mass split: an oracle no real device has);
 - ``act(observation) -> action``: the residual in [-1, 1]^3 at the control rate, scaled by the env's
-  residual limit. Zero for the static controllers; a trained policy for the learned ones;
+  residual limit (or, with ``action_mode="law-gain"``, the scales of the 1 kHz law's gains). Zero for
+  the static controllers; a trained policy for the learned ones;
 - ``residual_law``: an optional 1 kHz law run in the servo loop (``delta_gym.firmware.servo.ResidualLaw``),
   for structured feed-forwards and observers; None for the others;
 - ``env_kwargs``: optional, the other device-controller options of the env it runs in
@@ -51,6 +52,7 @@ CONTROLLER_ENV_KEYS = (
     "contact_gate",
     "soft_boundary",
     "hand_gate",
+    "action_mode",
     "residual_limit_nm",
     "control_hz",
     "velocity_cutoff_hz",

@@ -77,7 +77,8 @@ class ResidualPolicyController:
                 if policy.frame_stack > 1
                 else " (sensorless, asymmetric critic)"
             )
-        name = name or f"{base}+{policy.algo.upper()} residual{tag}"
+        what = "gain schedule" if extras.get("action_mode") == "law-gain" else "residual"
+        name = name or f"{base}+{policy.algo.upper()} {what}{tag}"
         return cls(
             policy.model,
             comp,

@@ -11,8 +11,9 @@ Gymnasium glue:
   randomisation (``randomization.py``) and rendering (``rendering.py``), beside this module.
 
 One env step is one control step: the action, a residual joint torque in [-1, 1]^3 times
-``residual_limit_nm``, is held over ``physics_hz / control_hz`` servo ticks; each tick the hand
-pulls the handle towards its intended motion and the servo loop steps the device. The force the
+``residual_limit_nm``, is held over ``physics_hz / control_hz`` servo ticks (``action_mode="law-gain"``: the
+action schedules the gains of the 1 kHz residual law instead); each tick the hand pulls the handle
+towards its intended motion and the servo loop steps the device. The force the
 hand feels is what the reward scores.
 """
 
@@ -49,6 +50,7 @@ from delta_gym.errors import (
     check_positive,
 )
 from delta_gym.firmware.dynamics_law import make_residual_law
+from delta_gym.firmware.force_feedback import ACTION_MODES, law_gain_scales
 from delta_gym.firmware.gate import ContactGate, HandGate, as_gate, as_hand_gate
 from delta_gym.firmware.observer import ForceObserver
 from delta_gym.firmware.safety import SoftBoundary, as_boundary
@@ -104,6 +106,10 @@ class DeltaHapticEnv(gym.Env):
         residual_law: a 1 kHz residual law run in the servo loop (``delta_gym.firmware.servo.ResidualLaw``),
             or its name (``firmware.dynamics_law.RESIDUAL_LAWS``: "identified", or "fitted": the shipped
             fitted law, which expects ``observer=True``).
+        action_mode: what the action is (``firmware.force_feedback.ACTION_MODES``): "torque" (default),
+            the residual torque; "law-gain", the scales of the residual law's gain along x, y and z
+            (``law_gain_scales``: 1 + action), held over the control step; the law must have a
+            ``schedule`` (``ForceFeedbackLaw``).
         contact_gate: scale the residual (action and law) down near virtual surfaces and to zero in
             contact (``firmware.gate.ContactGate``: True for its defaults, or a dict of its fields); the
             gate's weight and the clearance join the observation (unless ``{"observe": False}``).
@@ -148,6 +154,7 @@ class DeltaHapticEnv(gym.Env):
         calibration: str | None = None,
         task_kwargs: dict | str | None = None,
         residual_law: ResidualLaw | str | None = None,
+        action_mode: str = "torque",
         contact_gate: bool | dict | ContactGate = False,
         soft_boundary: bool | dict | SoftBoundary = False,
         hand_gate: bool | dict | HandGate = False,
@@ -201,6 +208,12 @@ class DeltaHapticEnv(gym.Env):
         ):
             if getattr(law, need, False) and not have:
                 raise DeltaInputError(f"the residual law {type(law).__name__} reads the {what}: it needs {what}=True")
+        self.action_mode = check_choice(action_mode, "action_mode", ACTION_MODES)
+        if self.action_mode == "law-gain" and not callable(getattr(law, "schedule", None)):
+            raise DeltaInputError(
+                f"action_mode='law-gain' schedules the residual law's gains: it needs a law with schedule(), "
+                f"such as 'force-feedback-observer', got {type(law).__name__ if law is not None else None}"
+            )
         self.render_mode = render_mode
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
@@ -317,7 +330,11 @@ class DeltaHapticEnv(gym.Env):
         a = np.array(v)
         lim = self.residual_limit_nm
         sim, hand, servo, dt = self.sim, self.hand, self.servo, self.dt_s
-        servo.set_residual((lim * v[0], lim * v[1], lim * v[2]))
+        if self.action_mode == "law-gain":
+            servo.set_residual(_ZERO3)
+            servo.residual_law.schedule(law_gain_scales(v))
+        else:
+            servo.set_residual((lim * v[0], lim * v[1], lim * v[2]))
         state = servo.state
         operator, world_active = self.operator, self._world_active
         err_sq = contact_sq = peak = 0.0

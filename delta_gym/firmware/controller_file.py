@@ -18,7 +18,9 @@ A folder written by ``delta-gym export`` (``control.export``) holds:
 
 ``load_controller`` reads a folder into a ``FirmwareController`` on numpy alone (or onnxruntime):
 ``reset()``, and ``act(observation) -> residual torque (N m)`` at the control rate (a stacked network's
-history is kept inside). Nothing here imports torch, and no file is unpickled.
+history is kept inside). A network whose ``env_kwargs`` say ``action_mode: law-gain`` schedules its 1 kHz
+law's gains instead (``firmware.force_feedback.law_gain_scales``), and its residual torque is zero.
+Nothing here imports torch, and no file is unpickled.
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_choice
 from delta_gym.firmware.dynamics_law import make_residual_law
+from delta_gym.firmware.force_feedback import ACTION_MODES, law_gain_scales
 from delta_gym.firmware.history import ObservationStack
 
 FORMAT = "delta_gym.controller"
@@ -125,6 +128,9 @@ class FirmwareController:
         self.frame_stack = _check_network_input(spec, network)
         self._history = ObservationStack(self.frame_stack)
         self.residual_law = _law(spec.get("law"))
+        self.action_mode = check_choice(self.env_kwargs.get("action_mode", "torque"), "action_mode", ACTION_MODES)
+        if self.action_mode == "law-gain" and not callable(getattr(self.residual_law, "schedule", None)):
+            raise DeltaInputError(f"{self.name}: action_mode 'law-gain' needs a law with gains to schedule")
         self._feedforward = _Feedforward(spec) if self.kind == "feedforward" else None
         self._session = None
         if backend == "onnxruntime":
@@ -151,7 +157,10 @@ class FirmwareController:
         return self.network.forward(self._history.push(observation))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """The residual torque (N m) of one control step."""
+        """The residual torque (N m) of one control step (law-gain: zero, the law's gains scheduled)."""
+        if self.action_mode == "law-gain":
+            self.residual_law.schedule(law_gain_scales(self.action(observation)))
+            return self._zero.copy()
         if self._session is not None:
             return self._onnx_torque(observation)
         return self.action(observation) * np.float32(self.residual_limit_nm)

@@ -39,12 +39,35 @@ DEFAULT_GAINS = {"sensor": FORCE_FEEDBACK_GAIN, "observer": OBSERVER_FEEDBACK_GA
 #: The laws' names (``firmware.dynamics_law.RESIDUAL_LAWS``) and the source each feeds back.
 FEEDBACK_LAWS = {"force-feedback": "sensor", "force-feedback-observer": "observer"}
 
+#: What the control-rate action is (an env's and an exported controller's ``action_mode``):
+#: ``"torque"``, a residual joint torque in [-1, 1]^3 times the residual limit; ``"law-gain"``, the
+#: 1 kHz law's gain along the base frame's x, y and z, scheduled by the policy (``law_gain_scales``).
+ACTION_MODES = ("torque", "law-gain")
+#: The law's gain scales a law-gain action spans, from no feedback (action -1) to 2.5 times the law's
+#: gain (action 1), linear on either side of a zero action (a residual policy's start), which is the
+#: law at its own gain. Observer feedback alone holds at 2 times its gain (4) with the nominal operator
+#: on training seeds, and rings with a firm grip from 1.5 times (docs, "A learned 1 kHz law").
+GAIN_SCALE_RANGE = (0.0, 2.5)
+
+
+def law_gain_scales(action) -> tuple[float, float, float]:
+    """The gain scales along x, y and z (``GAIN_SCALE_RANGE``) of a law-gain action in [-1, 1]^3."""
+    lo, hi = GAIN_SCALE_RANGE
+    out = []
+    for k in range(3):
+        a = min(1.0, max(-1.0, float(action[k])))
+        out.append(1.0 + a * ((hi - 1.0) if a > 0.0 else (1.0 - lo)))
+    return (out[0], out[1], out[2])
+
 
 class ForceFeedbackLaw:
     """A 1 kHz residual law: J^T (``gain`` F), F the force sensor's latest reading (N; ``source=
     "observer"``: the virtual force sensor's estimate), zero while the hand gate says the handle is
     released; ``gain`` None is the source's default (``DEFAULT_GAINS``). The sensor needs an env with
-    ``force_sensor=True``, the observer one with ``observer=True``."""
+    ``force_sensor=True``, the observer one with ``observer=True``.
+
+    ``schedule(scales)`` multiplies the gain along the base frame's x, y and z until the next call or
+    ``reset``: a policy at the control rate schedules the 1 kHz loop (``action_mode="law-gain"``)."""
 
     def __init__(self, gain: float | None = None, params: DeltaParams = DEFAULT_PARAMS, source: str = "sensor") -> None:
         if source not in FORCE_SOURCES:
@@ -56,9 +79,23 @@ class ForceFeedbackLaw:
         #: The env checks these: what the law reads.
         self.needs_force_sensor = source == "sensor"
         self.needs_observer = source == "observer"
+        self.reset()
 
     def reset(self) -> None:
-        pass
+        self._scales = (1.0, 1.0, 1.0)
+
+    def schedule(self, scales) -> None:
+        """Scale the gain along x, y and z (three floats >= 0) from the next tick on."""
+        s = (float(scales[0]), float(scales[1]), float(scales[2]))
+        if not all(v >= 0.0 and math.isfinite(v) for v in s):
+            raise DeltaInputError(f"gain scales must be 3 finite values >= 0, got {scales!r}")
+        self._scales = s
+
+    @property
+    def gains(self) -> tuple[float, float, float]:
+        """The gain along x, y and z now (the law's gain times the scheduled scales)."""
+        k, s = self.gain, self._scales
+        return (k * s[0], k * s[1], k * s[2])
 
     def torque(self, state: ServoState) -> tuple[float, float, float]:
         if state.hand_gate_weight == 0.0:
@@ -67,8 +104,8 @@ class ForceFeedbackLaw:
         a = state.floats("alpha_rad")
         ca = (math.cos(a[0]), math.cos(a[1]), math.cos(a[2]))
         sa = (math.sin(a[0]), math.sin(a[1]), math.sin(a[2]))
-        k = self.gain
-        push = (k * f[0], k * f[1], k * f[2])
+        k = self.gains
+        push = (k[0] * f[0], k[1] * f[1], k[2] * f[2])
         return jacobian_t_product_floats(ca, sa, state.floats("handle_pos_m"), push, self.params)
 
     def spec(self) -> dict:
