@@ -45,8 +45,9 @@ FEEDBACK_LAWS = {"force-feedback": "sensor", "force-feedback-observer": "observe
 ACTION_MODES = ("torque", "law-gain")
 #: The law's gain scales a law-gain action spans, from no feedback (action -1) to 2.5 times the law's
 #: gain (action 1), linear on either side of a zero action (a residual policy's start), which is the
-#: law at its own gain. Observer feedback alone holds at 2 times its gain (4) with the nominal operator
-#: on training seeds, and rings with a firm grip from 1.5 times (docs, "A learned 1 kHz law").
+#: law at its own gain. On training seeds, fixed gains over 2 lighten free space for the nominal and the
+#: relaxed operator down to the top of this range, but from 4 let a released handle run, and a firm grip
+#: rings from 3 (docs, "A learned 1 kHz law"): the gain that holds depends on the hand.
 GAIN_SCALE_RANGE = (0.0, 2.5)
 
 
