@@ -116,3 +116,27 @@ def test_an_exported_gain_schedule_sets_its_laws_gains_and_adds_no_torque(tmp_pa
     (tmp_path / "controller.json").write_text(json.dumps(spec))
     with pytest.raises(DeltaInputError, match="law-gain"):
         load_controller(tmp_path)
+
+
+def test_a_smoothed_schedule_follows_through_its_low_pass_and_keeps_its_time_constant_in_the_file():
+    from delta_gym.firmware.dynamics_law import make_residual_law
+
+    env = _env(hand_gate={"release_force_n": 0.4, "hold_s": 0.086, "start_released": False})
+    try:
+        env.reset(seed=3)
+        law = ForceFeedbackLaw(2.0, source="observer", schedule_tau_s=0.05)
+        law.schedule((2.0, 2.0, 0.0))
+        assert law.gains == (2.0, 2.0, 2.0)  # nothing has ticked yet
+        servo = env.servo
+        law.torque(servo.state)
+        for _ in range(50):  # one time constant of 1 kHz ticks
+            servo.tick()
+            law.torque(servo.state)
+        expected = 1.0 + (1.0 - math.exp(-1.0))  # scale 1 -> 2 over one time constant
+        assert law.gains[0] == pytest.approx(2.0 * expected, rel=1e-9)
+        assert law.gains[2] == pytest.approx(2.0 * math.exp(-1.0), rel=1e-9)
+        again = make_residual_law(law.spec())
+        assert again.schedule_tau_s == 0.05 and again.gain == 2.0 and again.source == "observer"
+        assert "schedule_tau_s" not in ForceFeedbackLaw(2.0, source="observer").spec()
+    finally:
+        env.close()

@@ -270,7 +270,8 @@ def make_residual_law(spec, params: DeltaParams = DEFAULT_PARAMS):
             if kind == "identified_dynamics":
                 return IdentifiedDynamicsLaw(LumpedDynamics(**spec["dynamics"]), params, **spec["parameters"])
             if kind == "force_feedback":
-                return ForceFeedbackLaw(float(spec["gain"]), params, spec.get("source", "sensor"))
+                tau = float(spec.get("schedule_tau_s", 0.0))
+                return ForceFeedbackLaw(float(spec["gain"]), params, spec.get("source", "sensor"), tau)
         except (KeyError, TypeError) as exc:
             raise DeltaInputError(f"not a {kind} law ({exc}): {spec!r}") from exc
         raise DeltaInputError(f"unknown law type {kind!r}; choose one of {LAW_TYPES}")

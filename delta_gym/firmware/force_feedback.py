@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from delta_gym.errors import DeltaInputError, check_positive
+from delta_gym.errors import DeltaInputError, check_nonnegative, check_positive
 from delta_gym.firmware.servo import ServoState
 from delta_gym.model.kinematics import jacobian_t_product_floats
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
@@ -68,9 +68,17 @@ class ForceFeedbackLaw:
     ``force_sensor=True``, the observer one with ``observer=True``.
 
     ``schedule(scales)`` multiplies the gain along the base frame's x, y and z until the next call or
-    ``reset``: a policy at the control rate schedules the 1 kHz loop (``action_mode="law-gain"``)."""
+    ``reset``: a policy at the control rate schedules the 1 kHz loop (``action_mode="law-gain"``). With
+    ``schedule_tau_s`` > 0 the gains follow the schedule through a first-order low-pass of that time
+    constant, tick by tick, instead of stepping at each control step."""
 
-    def __init__(self, gain: float | None = None, params: DeltaParams = DEFAULT_PARAMS, source: str = "sensor") -> None:
+    def __init__(
+        self,
+        gain: float | None = None,
+        params: DeltaParams = DEFAULT_PARAMS,
+        source: str = "sensor",
+        schedule_tau_s: float = 0.0,
+    ) -> None:
         if source not in FORCE_SOURCES:
             raise DeltaInputError(f"unknown force source {source!r}; choose one of {tuple(FORCE_SOURCES)}")
         self.gain = check_positive(DEFAULT_GAINS[source] if gain is None else gain, "ForceFeedbackLaw.gain")
@@ -80,17 +88,22 @@ class ForceFeedbackLaw:
         #: The env checks these: what the law reads.
         self.needs_force_sensor = source == "sensor"
         self.needs_observer = source == "observer"
+        self.schedule_tau_s = check_nonnegative(schedule_tau_s, "ForceFeedbackLaw.schedule_tau_s")
         self.reset()
 
     def reset(self) -> None:
-        self._scales = (1.0, 1.0, 1.0)
+        self._scales = self._target = (1.0, 1.0, 1.0)
+        self._prev_time_s: float | None = None
+        self._lp = (math.nan, 1.0)  # (dt, low-pass gain at dt), cached
 
     def schedule(self, scales) -> None:
         """Scale the gain along x, y and z (three floats >= 0) from the next tick on."""
         s = (float(scales[0]), float(scales[1]), float(scales[2]))
         if not all(v >= 0.0 and math.isfinite(v) for v in s):
             raise DeltaInputError(f"gain scales must be 3 finite values >= 0, got {scales!r}")
-        self._scales = s
+        self._target = s
+        if self.schedule_tau_s == 0.0:
+            self._scales = s
 
     @property
     def gains(self) -> tuple[float, float, float]:
@@ -99,6 +112,8 @@ class ForceFeedbackLaw:
         return (k * s[0], k * s[1], k * s[2])
 
     def torque(self, state: ServoState) -> tuple[float, float, float]:
+        if self.schedule_tau_s > 0.0:
+            self._follow_schedule(state.time_s)
         if state.hand_gate_weight == 0.0:
             return (0.0, 0.0, 0.0)
         f = state.floats(self._field)
@@ -109,6 +124,20 @@ class ForceFeedbackLaw:
         push = (k[0] * f[0], k[1] * f[1], k[2] * f[2])
         return jacobian_t_product_floats(ca, sa, state.floats("handle_pos_m"), push, self.params)
 
+    def _follow_schedule(self, t: float) -> None:
+        """One tick of the scheduled gains' low-pass towards the latest schedule."""
+        prev, self._prev_time_s = self._prev_time_s, t
+        if prev is None or t <= prev:
+            return
+        dt = t - prev
+        if dt != self._lp[0]:
+            self._lp = (dt, 1.0 - math.exp(-dt / self.schedule_tau_s))
+        g, s, w = self._lp[1], self._scales, self._target
+        self._scales = (s[0] + g * (w[0] - s[0]), s[1] + g * (w[1] - s[1]), s[2] + g * (w[2] - s[2]))
+
     def spec(self) -> dict:
         """The law as a controller file holds it (``make_residual_law`` reads it back)."""
-        return {"type": "force_feedback", "gain": self.gain, "source": self.source}
+        out = {"type": "force_feedback", "gain": self.gain, "source": self.source}
+        if self.schedule_tau_s > 0.0:
+            out["schedule_tau_s"] = self.schedule_tau_s
+        return out
