@@ -1,13 +1,15 @@
 """How well the operator's grip can be told from what a device without a force sensor observes.
 
-    python training/grip_identifiability.py [--episodes 80] [--histories 1,4,16,32]
+    python training/grip_identifiability.py [--episodes 300] [--episode-s 1] [--histories 1,4,16,32]
 
 Runs observer feedback alone (the sensorless residuals' law and gates) on the Mix world's free-space
 classes with an operator drawn per episode, on training seeds (60,000+), records the device's
 observation (``ObservationLayout``: what the actor of a sensorless policy reads) and the operator's grip
-stiffness, and fits a small network from the last H observations to the grip, for each history length
-H. Episodes are split 3:1 into fit and test; the printed R^2 is on the test episodes' steps. A policy
-that schedules a gain by the grip can do no better than what this regression can tell.
+stiffness, and fits a ridge regression and a small network from the last H observations to the grip,
+for each history length H. Episodes are split 3:1:1 into fit, validation (the network stops where it
+does best there, and the ridge takes its penalty there) and test; the printed R^2 are on the test
+episodes' steps. A policy that schedules a gain by the grip can do no better than what this
+regression can tell; R^2 <= 0 is no better than the mean grip.
 """
 
 from __future__ import annotations
@@ -17,13 +19,14 @@ import argparse
 import numpy as np
 
 
-def collect(episodes: int, seed_base: int = 60_000) -> tuple[list[np.ndarray], np.ndarray]:
+def collect(episodes: int, episode_s: float, seed_base: int = 60_000) -> tuple[list[np.ndarray], np.ndarray]:
     """Per episode, the observations (steps x size) and the grip stiffness (N/m)."""
     from delta_gym.control.force_feedback import OBSERVER_FEEDBACK_ENV_KWARGS
     from delta_gym.envs.haptic_env import DeltaHapticEnv
 
     env = DeltaHapticEnv(
         task="mix",
+        episode_s=episode_s,
         compensator="calibrated",
         residual_law="force-feedback-observer",
         task_kwargs={"weights": {"free": 0.5, "flick": 0.25, "long": 0.25}, "let_go_probability": 0.0},
@@ -53,46 +56,81 @@ def windows(obs: np.ndarray, history: int) -> np.ndarray:
     return np.stack([pad[i : i + history].reshape(-1) for i in range(len(obs))])
 
 
-def fit_r2(x_fit, y_fit, x_test, y_test, seed: int = 0, iters: int = 1500) -> float:
-    """Test R^2 of a [128, 128] ReLU network fitted by Adam (full batch) on standardised inputs."""
+def r2(pred: np.ndarray, y: np.ndarray) -> float:
+    """The coefficient of determination (NaN when ``y`` does not vary: one test episode, one grip)."""
+    spread = float(np.sum((y - y.mean()) ** 2))
+    return float(1.0 - np.sum((pred - y) ** 2) / spread) if spread > 0.0 else float("nan")
+
+
+def ridge_r2(fit, val, test) -> float:
+    """Test R^2 of a ridge regression on standardised inputs, its penalty chosen on ``val``."""
+    (xf, yf), (xv, yv), (xt, yt) = fit, val, test
+    mu, sd, ym = xf.mean(0), xf.std(0) + 1e-6, yf.mean()
+    a, av, at = (xf - mu) / sd, (xv - mu) / sd, (xt - mu) / sd
+    best = (-np.inf, None)
+    for lam in (1e-2, 1e0, 1e2, 1e4):
+        w = np.linalg.solve(a.T @ a + lam * len(a) * np.eye(a.shape[1]), a.T @ (yf - ym))
+        score = r2(av @ w + ym, yv)
+        if score > best[0]:
+            best = (score, w)
+    return r2(at @ best[1] + ym, yt)
+
+
+def network_r2(fit, val, test, seed: int = 0, iters: int = 1500, every: int = 50) -> float:
+    """Test R^2 of a [128, 128] ReLU network fitted by Adam (full batch) on standardised inputs, at the
+    iteration that does best on ``val``."""
     import torch
 
+    (xf, yf), (xv, yv), (xt, yt) = fit, val, test
     torch.manual_seed(seed)
-    mu, sd = x_fit.mean(0), x_fit.std(0) + 1e-6
-    ym, ys = y_fit.mean(), y_fit.std()
-    xf = torch.tensor((x_fit - mu) / sd, dtype=torch.float32)
-    yf = torch.tensor((y_fit - ym) / ys, dtype=torch.float32)
+    mu, sd = xf.mean(0), xf.std(0) + 1e-6
+    ym, ys = yf.mean(), yf.std()
+    t = lambda x: torch.tensor((x - mu) / sd, dtype=torch.float32)  # noqa: E731
+    xft, xvt, xtt = t(xf), t(xv), t(xt)
+    yft = torch.tensor((yf - ym) / ys, dtype=torch.float32)
     nn = torch.nn
-    net = nn.Sequential(nn.Linear(xf.shape[1], 128), nn.ReLU(), nn.Linear(128, 128), nn.ReLU(), nn.Linear(128, 1))
+    net = nn.Sequential(nn.Linear(xft.shape[1], 128), nn.ReLU(), nn.Linear(128, 128), nn.ReLU(), nn.Linear(128, 1))
     opt = torch.optim.Adam(net.parameters(), lr=1e-3, weight_decay=1e-4)
-    for _ in range(iters):
+    best = (-np.inf, -np.inf)
+    for k in range(iters):
         opt.zero_grad()
-        loss = torch.mean((net(xf).squeeze(-1) - yf) ** 2)
+        loss = torch.mean((net(xft).squeeze(-1) - yft) ** 2)
         loss.backward()
         opt.step()
-    with torch.no_grad():
-        pred = net(torch.tensor((x_test - mu) / sd, dtype=torch.float32)).squeeze(-1).numpy() * ys + ym
-    return float(1.0 - np.sum((pred - y_test) ** 2) / np.sum((y_test - y_test.mean()) ** 2))
+        if k % every == every - 1:
+            with torch.no_grad():
+                score = r2(net(xvt).squeeze(-1).numpy() * ys + ym, yv)
+                if score > best[0]:
+                    best = (score, r2(net(xtt).squeeze(-1).numpy() * ys + ym, yt))
+    return best[1]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=80)
+    parser.add_argument("--episodes", type=int, default=300)
+    parser.add_argument("--episode-s", type=float, default=1.0, help="length of each episode (s)")
     parser.add_argument("--histories", default="1,4,16,32", help="history lengths H to fit, in control steps")
     args = parser.parse_args(argv)
     import torch
 
     torch.set_num_threads(1)
-    obs_list, grips = collect(args.episodes)
-    n_fit = (3 * len(obs_list)) // 4
-    n_test = len(obs_list) - n_fit
-    print(f"{len(obs_list)} episodes ({n_fit} fit, {n_test} test), grip {grips.min():.0f}-{grips.max():.0f} N/m")
+    obs_list, grips = collect(args.episodes, args.episode_s)
+    n = len(obs_list)
+    cuts = (0, (3 * n) // 5, (4 * n) // 5, n)
+    print(
+        f"{n} episodes of {args.episode_s:g} s (fit / validation / test:"
+        f" {cuts[1]} / {cuts[2] - cuts[1]} / {n - cuts[2]}),"
+        f" grip {grips.min():.0f}-{grips.max():.0f} N/m"
+    )
     for h in (int(v) for v in args.histories.split(",")):
         xs = [windows(o, h) for o in obs_list]
         ys = [np.full(len(o), g) for o, g in zip(obs_list, grips, strict=True)]
-        fit = np.concatenate(xs[:n_fit]), np.concatenate(ys[:n_fit])
-        r2 = fit_r2(*fit, np.concatenate(xs[n_fit:]), np.concatenate(ys[n_fit:]))
-        print(f"history {h:3d} ({10 * h} ms at 100 Hz): test R^2 of the grip stiffness {r2:.3f}", flush=True)
+        parts = [(np.concatenate(xs[a:b]), np.concatenate(ys[a:b])) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+        print(
+            f"history {h:3d} ({10 * h} ms at 100 Hz): test R^2 of the grip stiffness, ridge {ridge_r2(*parts):.3f},"
+            f" network {network_r2(*parts):.3f}",
+            flush=True,
+        )
     return 0
 
 
