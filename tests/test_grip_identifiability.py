@@ -35,6 +35,6 @@ def test_the_regressions_find_a_target_that_the_inputs_carry_and_not_one_they_do
 
 
 def test_it_runs_on_a_few_short_episodes(capsys):
-    assert _module().main(["--episodes", "5", "--episode-s", "0.2", "--histories", "1,2"]) == 0
+    assert _module().main(["--episodes", "10", "--episode-s", "0.1", "--histories", "1,2", "--force-sensor"]) == 0
     out = capsys.readouterr().out
-    assert "5 episodes of 0.2 s" in out and "history   2" in out
+    assert "10 episodes of 0.1 s" in out and "history   2" in out and "nan" not in out

@@ -1,6 +1,6 @@
 """How well the operator's grip can be told from what a device without a force sensor observes.
 
-    python training/grip_identifiability.py [--episodes 300] [--episode-s 1] [--histories 1,4,16,32]
+    python training/grip_identifiability.py [--episodes 300] [--episode-s 1] [--histories 1,4,16,32] [--force-sensor]
 
 Runs observer feedback alone (the sensorless residuals' law and gates) on the Mix world's free-space
 classes with an operator drawn per episode, on training seeds (60,000+), records the device's
@@ -9,7 +9,8 @@ stiffness, and fits a ridge regression and a small network from the last H obser
 for each history length H. Episodes are split 3:1:1 into fit, validation (the network stops where it
 does best there, and the ridge takes its penalty there) and test; the printed R^2 are on the test
 episodes' steps. A policy that schedules a gain by the grip can do no better than what this
-regression can tell; R^2 <= 0 is no better than the mean grip.
+regression can tell; R^2 <= 0 is no better than the mean grip. ``--force-sensor`` adds a Nano17's
+reading of the hand force to the observation, as a device with a sensor in its handle has it.
 """
 
 from __future__ import annotations
@@ -19,7 +20,9 @@ import argparse
 import numpy as np
 
 
-def collect(episodes: int, episode_s: float, seed_base: int = 60_000) -> tuple[list[np.ndarray], np.ndarray]:
+def collect(
+    episodes: int, episode_s: float, force_sensor: bool = False, seed_base: int = 60_000
+) -> tuple[list[np.ndarray], np.ndarray]:
     """Per episode, the observations (steps x size) and the grip stiffness (N/m)."""
     from delta_gym.control.force_feedback import OBSERVER_FEEDBACK_ENV_KWARGS
     from delta_gym.envs.haptic_env import DeltaHapticEnv
@@ -31,6 +34,8 @@ def collect(episodes: int, episode_s: float, seed_base: int = 60_000) -> tuple[l
         residual_law="force-feedback-observer",
         task_kwargs={"weights": {"free": 0.5, "flick": 0.25, "long": 0.25}, "let_go_probability": 0.0},
         **OBSERVER_FEEDBACK_ENV_KWARGS,
+        force_sensor=force_sensor,
+        force_sensor_model="nano17" if force_sensor else None,
     )
     obs_list, grips = [], []
     zero = np.zeros(3, dtype=np.float32)
@@ -58,8 +63,9 @@ def windows(obs: np.ndarray, history: int) -> np.ndarray:
 
 def r2(pred: np.ndarray, y: np.ndarray) -> float:
     """The coefficient of determination (NaN when ``y`` does not vary: one test episode, one grip)."""
-    spread = float(np.sum((y - y.mean()) ** 2))
-    return float(1.0 - np.sum((pred - y) ** 2) / spread) if spread > 0.0 else float("nan")
+    if np.ptp(y) == 0.0:
+        return float("nan")
+    return float(1.0 - np.sum((pred - y) ** 2) / np.sum((y - y.mean()) ** 2))
 
 
 def ridge_r2(fit, val, test) -> float:
@@ -71,7 +77,7 @@ def ridge_r2(fit, val, test) -> float:
     for lam in (1e-2, 1e0, 1e2, 1e4):
         w = np.linalg.solve(a.T @ a + lam * len(a) * np.eye(a.shape[1]), a.T @ (yf - ym))
         score = r2(av @ w + ym, yv)
-        if score > best[0]:
+        if best[1] is None or score > best[0]:
             best = (score, w)
     return r2(at @ best[1] + ym, yt)
 
@@ -110,11 +116,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--episode-s", type=float, default=1.0, help="length of each episode (s)")
     parser.add_argument("--histories", default="1,4,16,32", help="history lengths H to fit, in control steps")
+    parser.add_argument("--force-sensor", action="store_true", help="observe a Nano17's reading of the hand force")
     args = parser.parse_args(argv)
+    if args.episodes < 10:
+        parser.error("--episodes must be at least 10: the validation and test fifths need two grips each")
     import torch
 
     torch.set_num_threads(1)
-    obs_list, grips = collect(args.episodes, args.episode_s)
+    obs_list, grips = collect(args.episodes, args.episode_s, args.force_sensor)
     n = len(obs_list)
     cuts = (0, (3 * n) // 5, (4 * n) // 5, n)
     print(
