@@ -112,6 +112,11 @@ def test_an_exported_gain_schedule_sets_its_laws_gains_and_adds_no_torque(tmp_pa
     np.testing.assert_array_equal(fw.act(obs), np.zeros(3, dtype=np.float32))
     expected = tuple(OBSERVER_FEEDBACK_GAIN * s for s in law_gain_scales(action))
     assert fw.residual_law.gains == pytest.approx(expected, rel=1e-12)
+    if (tmp_path / "network.onnx").is_file():
+        pytest.importorskip("onnxruntime")
+        rt = load_controller(tmp_path, backend="onnxruntime")
+        np.testing.assert_array_equal(rt.act(obs), np.zeros(3, dtype=np.float32))
+        assert rt.residual_law.gains == pytest.approx(expected, abs=1e-5)
     spec["law"] = None
     (tmp_path / "controller.json").write_text(json.dumps(spec))
     with pytest.raises(DeltaInputError, match="law-gain"):

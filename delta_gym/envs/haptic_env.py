@@ -108,7 +108,7 @@ class DeltaHapticEnv(gym.Env):
             fitted law, which expects ``observer=True``).
         action_mode: what the action is (``firmware.force_feedback.ACTION_MODES``): "torque" (default),
             the residual torque; "law-gain", the scales of the residual law's gain along x, y and z
-            (``law_gain_scales``: 1 + action), held over the control step; the law must have a
+            (``law_gain_scales``: 0 at -1, 1 at 0, 2.5 at +1), held over the control step; the law must have a
             ``schedule`` (``ForceFeedbackLaw``).
         contact_gate: scale the residual (action and law) down near virtual surfaces and to zero in
             contact (``firmware.gate.ContactGate``: True for its defaults, or a dict of its fields); the

@@ -2,7 +2,7 @@
 # "A learned 1 kHz law"). `delta-gym train --algo sac --recipe sensorless-gain` reads this file.
 # The `sensorless-feedback-robust` recipe (sac_sensorless_feedback_robust.yml) with the action turned
 # from a residual torque into the scales of the law's gain along x, y and z (action_mode: law-gain,
-# firmware.force_feedback.law_gain_scales: 1 + action, from 0 to 2.5 times the law's gain of 2), and a
+# firmware.force_feedback.law_gain_scales: from 0 at -1 to 2.5 times the law's gain of 2 at +1), and a
 # device drawn per episode (randomize: masses, friction, rotor inertia, torque limit:
 # envs.randomization.RANDOMIZATION) as well as an operator. Same law, critics, gates, history and
 # release cost; the policy starts as the law at its own gain (ResidualZeroInit).
