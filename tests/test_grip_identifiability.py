@@ -37,4 +37,5 @@ def test_the_regressions_find_a_target_that_the_inputs_carry_and_not_one_they_do
 def test_it_runs_on_a_few_short_episodes(capsys):
     assert _module().main(["--episodes", "10", "--episode-s", "0.1", "--histories", "1,2", "--force-sensor"]) == 0
     out = capsys.readouterr().out
-    assert "10 episodes of 0.1 s" in out and "history   2" in out and "nan" not in out
+    assert "10 episodes of 0.1 s" in out and "with a force sensor" in out and "nan" not in out
+    assert out.count("grip_stiffness_npm") == 2 and out.count("mass_kg") == 2  # each target at each history

@@ -1,16 +1,18 @@
 """How well the operator's grip can be told from what a device without a force sensor observes.
 
-    python training/grip_identifiability.py [--episodes 300] [--episode-s 1] [--histories 1,4,16,32] [--force-sensor]
+    python training/grip_identifiability.py [--episodes 300] [--episode-s 1] [--histories 1,4,16,32]
+        [--targets grip_stiffness_npm,mass_kg] [--force-sensor]
 
 Runs observer feedback alone (the sensorless residuals' law and gates) on the Mix world's free-space
 classes with an operator drawn per episode, on training seeds (60,000+), records the device's
-observation (``ObservationLayout``: what the actor of a sensorless policy reads) and the operator's grip
-stiffness, and fits a ridge regression and a small network from the last H observations to the grip,
-for each history length H. Episodes are split 3:1:1 into fit, validation (the network stops where it
-does best there, and the ridge takes its penalty there) and test; the printed R^2 are on the test
-episodes' steps. A policy that schedules a gain by the grip can do no better than what this
-regression can tell; R^2 <= 0 is no better than the mean grip. ``--force-sensor`` adds a Nano17's
-reading of the hand force to the observation, as a device with a sensor in its handle has it.
+observation (``ObservationLayout``: what the actor of a sensorless policy reads) and the operator's
+parameters (``ArmParams``: the grip's stiffness, the arm's mass, ...), and fits a ridge regression and a
+small network from the last H observations to each of ``--targets``, for each history length H.
+Episodes are split 3:1:1 into fit, validation (the network stops where it does best there, and the
+ridge takes its penalty there) and test; the printed R^2 are on the test episodes' steps. A policy
+that schedules a gain by the grip can do no better than what this regression can tell; R^2 <= 0 is no
+better than the mean. ``--force-sensor`` adds a Nano17's reading of the hand force to the
+observation, as a device with a sensor in its handle has it.
 """
 
 from __future__ import annotations
@@ -22,8 +24,8 @@ import numpy as np
 
 def collect(
     episodes: int, episode_s: float, force_sensor: bool = False, seed_base: int = 60_000
-) -> tuple[list[np.ndarray], np.ndarray]:
-    """Per episode, the observations (steps x size) and the grip stiffness (N/m)."""
+) -> tuple[list[np.ndarray], list]:
+    """Per episode, the observations (steps x size) and the operator (``ArmParams``)."""
     from delta_gym.control.force_feedback import OBSERVER_FEEDBACK_ENV_KWARGS
     from delta_gym.envs.haptic_env import DeltaHapticEnv
 
@@ -37,7 +39,7 @@ def collect(
         force_sensor=force_sensor,
         force_sensor_model="nano17" if force_sensor else None,
     )
-    obs_list, grips = [], []
+    obs_list, arms = [], []
     zero = np.zeros(3, dtype=np.float32)
     try:
         for k in range(episodes):
@@ -49,10 +51,10 @@ def collect(
                 if term or trunc:
                     break
             obs_list.append(np.array(rows, dtype=np.float32))
-            grips.append(env.hand.params.grip_stiffness_npm)
+            arms.append(env.hand.params)
     finally:
         env.close()
-    return obs_list, np.array(grips)
+    return obs_list, arms
 
 
 def windows(obs: np.ndarray, history: int) -> np.ndarray:
@@ -117,29 +119,39 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episode-s", type=float, default=1.0, help="length of each episode (s)")
     parser.add_argument("--histories", default="1,4,16,32", help="history lengths H to fit, in control steps")
     parser.add_argument("--force-sensor", action="store_true", help="observe a Nano17's reading of the hand force")
+    parser.add_argument("--targets", default="grip_stiffness_npm,mass_kg", help="ArmParams fields to regress")
     args = parser.parse_args(argv)
     if args.episodes < 10:
         parser.error("--episodes must be at least 10: the validation and test fifths need two grips each")
     import torch
 
     torch.set_num_threads(1)
-    obs_list, grips = collect(args.episodes, args.episode_s, args.force_sensor)
+    from delta_gym.operator.hand import ARM_RANGES
+
+    targets = args.targets.split(",")
+    unknown = set(targets) - set(ARM_RANGES)
+    if unknown:
+        parser.error(f"--targets: {sorted(unknown)} are not drawn per episode; choose from {tuple(ARM_RANGES)}")
+    obs_list, arms = collect(args.episodes, args.episode_s, args.force_sensor)
     n = len(obs_list)
     cuts = (0, (3 * n) // 5, (4 * n) // 5, n)
     print(
         f"{n} episodes of {args.episode_s:g} s (fit / validation / test:"
-        f" {cuts[1]} / {cuts[2] - cuts[1]} / {n - cuts[2]}),"
-        f" grip {grips.min():.0f}-{grips.max():.0f} N/m"
+        f" {cuts[1]} / {cuts[2] - cuts[1]} / {n - cuts[2]})" + (", with a force sensor" if args.force_sensor else "")
     )
     for h in (int(v) for v in args.histories.split(",")):
         xs = [windows(o, h) for o in obs_list]
-        ys = [np.full(len(o), g) for o, g in zip(obs_list, grips, strict=True)]
-        parts = [(np.concatenate(xs[a:b]), np.concatenate(ys[a:b])) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-        print(
-            f"history {h:3d} ({10 * h} ms at 100 Hz): test R^2 of the grip stiffness, ridge {ridge_r2(*parts):.3f},"
-            f" network {network_r2(*parts):.3f}",
-            flush=True,
-        )
+        for target in targets:
+            values = np.array([getattr(arm, target) for arm in arms])
+            ys = [np.full(len(o), v) for o, v in zip(obs_list, values, strict=True)]
+            parts = [
+                (np.concatenate(xs[a:b]), np.concatenate(ys[a:b])) for a, b in zip(cuts[:-1], cuts[1:], strict=True)
+            ]
+            print(
+                f"history {h:3d} ({10 * h} ms at 100 Hz), {target} ({values.min():.3g}-{values.max():.3g}):"
+                f" test R^2 ridge {ridge_r2(*parts):.3f}, network {network_r2(*parts):.3f}",
+                flush=True,
+            )
     return 0
 
 
