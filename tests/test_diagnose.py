@@ -1,21 +1,15 @@
 """training/diagnose.py: the benchmark's sections on training seeds, never the held-out ones."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
 from delta_gym.errors import DeltaInputError
-
-DIAGNOSE_PY = Path(__file__).resolve().parents[1] / "training" / "diagnose.py"
+from tests.scripts import training_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("delta_gym_training_diagnose", DIAGNOSE_PY)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return training_script("diagnose")
 
 
 def test_diagnose_a_baseline_on_training_seeds(capsys):

@@ -1,18 +1,12 @@
 """training/grip_identifiability.py: it tells an identifiable target when there is one, and runs."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-SCRIPT = Path(__file__).resolve().parents[1] / "training" / "grip_identifiability.py"
+from tests.scripts import training_script
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("delta_gym_training_grip", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return training_script("grip_identifiability")
 
 
 def test_windows_hold_the_last_observations_oldest_first_with_zeros_before_the_first():

@@ -1,6 +1,5 @@
 """training/train.py: a tiny run saves a policy that the benchmark's controller loads and runs."""
 
-import importlib.util
 import json
 import pickle
 from pathlib import Path
@@ -11,8 +10,8 @@ import pytest
 from delta_gym.bench.compensation import run_episode
 from delta_gym.control import ResidualPolicyController
 from delta_gym.envs.haptic_env import DeltaHapticEnv
+from tests.scripts import training_script
 
-TRAIN_PY = Path(__file__).resolve().parents[1] / "training" / "train.py"
 # Small and fast: no evaluation or checkpoint during the run, a small replay buffer.
 QUICK = {"eval_freq": 10**9, "checkpoint_freq": 10**9, "progress": False, "n_envs": 1}
 SMALL = {"buffer_size": 2000, "batch_size": 64}
@@ -20,10 +19,7 @@ SMALL = {"buffer_size": 2000, "batch_size": 64}
 
 @pytest.fixture(scope="module")
 def train_mod():
-    spec = importlib.util.spec_from_file_location("delta_gym_training_train", TRAIN_PY)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return training_script("train")
 
 
 def _observations(n: int = 8) -> list[np.ndarray]:
