@@ -93,8 +93,7 @@ def network_r2(fit, val, test, seed: int = 0, iters: int = 1500, every: int = 50
     torch.manual_seed(seed)
     mu, sd = xf.mean(0), xf.std(0) + 1e-6
     ym, ys = yf.mean(), yf.std()
-    t = lambda x: torch.tensor((x - mu) / sd, dtype=torch.float32)  # noqa: E731
-    xft, xvt, xtt = t(xf), t(xv), t(xt)
+    xft, xvt, xtt = (torch.tensor((x - mu) / sd, dtype=torch.float32) for x in (xf, xv, xt))
     yft = torch.tensor((yf - ym) / ys, dtype=torch.float32)
     nn = torch.nn
     net = nn.Sequential(nn.Linear(xft.shape[1], 128), nn.ReLU(), nn.Linear(128, 128), nn.ReLU(), nn.Linear(128, 1))

@@ -50,7 +50,7 @@ from delta_gym.errors import (
     check_positive,
 )
 from delta_gym.firmware.dynamics_law import make_residual_law
-from delta_gym.firmware.force_feedback import ACTION_MODES, law_gain_scales
+from delta_gym.firmware.force_feedback import check_action_mode, law_gain_scales
 from delta_gym.firmware.gate import ContactGate, HandGate, as_gate, as_hand_gate
 from delta_gym.firmware.observer import ForceObserver
 from delta_gym.firmware.safety import SoftBoundary, as_boundary
@@ -208,12 +208,7 @@ class DeltaHapticEnv(gym.Env):
         ):
             if getattr(law, need, False) and not have:
                 raise DeltaInputError(f"the residual law {type(law).__name__} reads the {what}: it needs {what}=True")
-        self.action_mode = check_choice(action_mode, "action_mode", ACTION_MODES)
-        if self.action_mode == "law-gain" and not callable(getattr(law, "schedule", None)):
-            raise DeltaInputError(
-                f"action_mode='law-gain' schedules the residual law's gains: it needs a law with schedule(), "
-                f"such as 'force-feedback-observer', got {type(law).__name__ if law is not None else None}"
-            )
+        self.action_mode = check_action_mode(action_mode, law)
         self.render_mode = render_mode
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
@@ -330,8 +325,7 @@ class DeltaHapticEnv(gym.Env):
         a = np.array(v)
         lim = self.residual_limit_nm
         sim, hand, servo, dt = self.sim, self.hand, self.servo, self.dt_s
-        if self.action_mode == "law-gain":
-            servo.set_residual(_ZERO3)
+        if self.action_mode == "law-gain":  # the control-rate residual stays at its reset value, zero
             servo.residual_law.schedule(law_gain_scales(v))
         else:
             servo.set_residual((lim * v[0], lim * v[1], lim * v[2]))

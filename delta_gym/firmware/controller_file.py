@@ -32,9 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from delta_gym.errors import DeltaInputError, check_choice
+from delta_gym.errors import DeltaInputError
 from delta_gym.firmware.dynamics_law import make_residual_law
-from delta_gym.firmware.force_feedback import ACTION_MODES, law_gain_scales
+from delta_gym.firmware.force_feedback import check_action_mode, law_gain_scales
 from delta_gym.firmware.history import ObservationStack
 
 FORMAT = "delta_gym.controller"
@@ -128,9 +128,7 @@ class FirmwareController:
         self.frame_stack = _check_network_input(spec, network)
         self._history = ObservationStack(self.frame_stack)
         self.residual_law = _law(spec.get("law"))
-        self.action_mode = check_choice(self.env_kwargs.get("action_mode", "torque"), "action_mode", ACTION_MODES)
-        if self.action_mode == "law-gain" and not callable(getattr(self.residual_law, "schedule", None)):
-            raise DeltaInputError(f"{self.name}: action_mode 'law-gain' needs a law with gains to schedule")
+        self.action_mode = check_action_mode(self.env_kwargs.get("action_mode", "torque"), self.residual_law)
         self._feedforward = _Feedforward(spec) if self.kind == "feedforward" else None
         self._session = None
         if backend == "onnxruntime":

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from delta_gym.errors import DeltaInputError, check_nonnegative, check_positive
+from delta_gym.errors import DeltaInputError, check_choice, check_nonnegative, check_positive
 from delta_gym.firmware.servo import ServoState
 from delta_gym.model.kinematics import jacobian_t_product_floats
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
@@ -49,6 +49,18 @@ ACTION_MODES = ("torque", "law-gain")
 #: relaxed operator down to the top of this range, but from 4 let a released handle run, and a firm grip
 #: rings from 3 (docs, "A learned 1 kHz law"): the gain that holds depends on the hand.
 GAIN_SCALE_RANGE = (0.0, 2.5)
+
+
+def check_action_mode(mode: object, law: object) -> str:
+    """``mode`` checked against ``ACTION_MODES`` and the 1 kHz law it would drive: "law-gain" needs a law
+    with gains to schedule (``schedule``)."""
+    mode = check_choice(mode, "action_mode", ACTION_MODES)
+    if mode == "law-gain" and not callable(getattr(law, "schedule", None)):
+        raise DeltaInputError(
+            "action_mode 'law-gain' schedules the residual law's gains: it needs a law with schedule(), such as "
+            f"'force-feedback-observer', got {type(law).__name__ if law is not None else None}"
+        )
+    return mode
 
 
 def law_gain_scales(action) -> tuple[float, float, float]:
@@ -92,7 +104,8 @@ class ForceFeedbackLaw:
         self.reset()
 
     def reset(self) -> None:
-        self._scales = self._target = (1.0, 1.0, 1.0)
+        self._target = (1.0, 1.0, 1.0)
+        self._set_scales(self._target)
         self._prev_time_s: float | None = None
         self._lp = (math.nan, 1.0)  # (dt, low-pass gain at dt), cached
 
@@ -103,13 +116,14 @@ class ForceFeedbackLaw:
             raise DeltaInputError(f"gain scales must be 3 finite values >= 0, got {scales!r}")
         self._target = s
         if self.schedule_tau_s == 0.0:
-            self._scales = s
+            self._set_scales(s)
 
-    @property
-    def gains(self) -> tuple[float, float, float]:
-        """The gain along x, y and z now (the law's gain times the scheduled scales)."""
-        k, s = self.gain, self._scales
-        return (k * s[0], k * s[1], k * s[2])
+    def _set_scales(self, s: tuple[float, float, float]) -> None:
+        """The scales now, and the gains they give (kept, so that a tick reads them without arithmetic)."""
+        k = self.gain
+        self._scales = s
+        #: The gain along x, y and z now (the law's gain times the scheduled scales).
+        self.gains: tuple[float, float, float] = (k * s[0], k * s[1], k * s[2])
 
     def torque(self, state: ServoState) -> tuple[float, float, float]:
         if self.schedule_tau_s > 0.0:
@@ -133,7 +147,7 @@ class ForceFeedbackLaw:
         if dt != self._lp[0]:
             self._lp = (dt, 1.0 - math.exp(-dt / self.schedule_tau_s))
         g, s, w = self._lp[1], self._scales, self._target
-        self._scales = (s[0] + g * (w[0] - s[0]), s[1] + g * (w[1] - s[1]), s[2] + g * (w[2] - s[2]))
+        self._set_scales((s[0] + g * (w[0] - s[0]), s[1] + g * (w[1] - s[1]), s[2] + g * (w[2] - s[2])))
 
     def spec(self) -> dict:
         """The law as a controller file holds it (``make_residual_law`` reads it back)."""

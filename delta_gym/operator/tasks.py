@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from delta_gym.errors import DeltaInputError, MotionGenerationError
+from delta_gym.errors import DeltaInputError, MotionGenerationError, check_choice
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.trajectory import MinimumJerkPath, SpeedClass, hold_motion, reaching_motion
 from delta_gym.model.workspace import safe_points_in_ball, safe_segments
@@ -243,9 +243,7 @@ class TapTask(Task):
         direction: str = "down",
     ) -> None:
         super().__init__(params)
-        if direction not in TAP_DIRECTIONS:
-            raise DeltaInputError(f"direction must be one of {tuple(TAP_DIRECTIONS)}, got {direction!r}")
-        self.direction = direction
+        self.direction = check_choice(direction, "direction", tuple(TAP_DIRECTIONS))
         self.stiffness_npm, self.damping_nspm = stiffness_npm, damping_nspm
         self.start_m = np.array(WORKSPACE_CENTRE_M if start_m is None else start_m, dtype=float)
         self.gap_m = float(gap_m)
