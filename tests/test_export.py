@@ -46,7 +46,7 @@ def test_every_benchmark_controller_exports_and_loads(exported):
         assert fw.compensator == ctrl.compensator and fw.force_sensor == ctrl.force_sensor
         assert fw.act(np.zeros(fw.observation_size, dtype=np.float32)).shape == (3,)
     assert sorted(set(kinds.values())) == ["feedforward", "law", "network", "static"]
-    assert sum(k == "network" for k in kinds.values()) == 9
+    assert sum(k == "network" for k in kinds.values()) == 10
 
 
 def _recorded_observations(ctrl, steps: int) -> np.ndarray:

@@ -176,17 +176,25 @@ def default_controllers(policy: str | Path | None = None, policy_only: bool = Fa
         try:
             ctrls.append(ResidualPolicyController.load(path))
             if not policy and path.stem in GATED_POLICIES:
-                name = f"{ctrls[-1].name.removesuffix(')')}, gated)"
-                ctrls.append(ctrls[-1].with_env_kwargs(GATED_POLICIES[path.stem], name))
+                tag, kwargs = GATED_POLICIES[path.stem]
+                name = f"{ctrls[-1].name.removesuffix(')')}, {tag})"
+                ctrls.append(ctrls[-1].with_env_kwargs(kwargs, name))
         except ImportError as exc:  # stable-baselines3 comes with the [train] extra
             warnings.warn(f"skipping the residual policy {path.name}: {exc}", stacklevel=2)
     return ctrls
 
 
-#: Shipped policies that the benchmark also runs behind the device's gates (trained without them):
-#: the contact gate (kept out of the observation), the hand gate and the soft boundary.
-GATED_POLICIES: dict[str, dict] = {
-    "residual_sac_forcesensor": {"contact_gate": {"observe": False}, "hand_gate": True, "soft_boundary": True},
+#: Shipped policies that the benchmark also runs behind gates they were trained without: the row's
+#: name tag and the device-controller options. The force-sensor residual behind the contact gate (kept
+#: out of the observation), the hand gate and the soft boundary; the sensorless residual over observer
+#: feedback behind the oscillation gate, which holds its residual down where another operator's grip
+#: would ring (``firmware.gate.OscillationGate``).
+GATED_POLICIES: dict[str, tuple[str, dict]] = {
+    "residual_sac_forcesensor": (
+        "gated",
+        {"contact_gate": {"observe": False}, "hand_gate": True, "soft_boundary": True},
+    ),
+    "residual_sac_sensorless_feedback": ("oscillation gate", {"oscillation_gate": True}),
 }
 
 

@@ -166,6 +166,7 @@ def build_replay_servo(record_ticks: int = 2000, seed: int = 0) -> tuple[ServoLo
             contact_gate=s.contact_gate,
             soft_boundary=s.soft_boundary,
             hand_gate=s.hand_gate,
+            oscillation_gate=s.oscillation_gate,
         )
         loop.reset(s.force_field)
         return loop, env.layout, env.residual_limit_nm

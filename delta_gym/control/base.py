@@ -52,6 +52,7 @@ CONTROLLER_ENV_KEYS = (
     "contact_gate",
     "soft_boundary",
     "hand_gate",
+    "oscillation_gate",
     "action_mode",
     "residual_limit_nm",
     "control_hz",

@@ -51,7 +51,7 @@ from delta_gym.errors import (
 )
 from delta_gym.firmware.dynamics_law import make_residual_law
 from delta_gym.firmware.force_feedback import check_action_mode, law_gain_scales
-from delta_gym.firmware.gate import ContactGate, HandGate, as_gate, as_hand_gate
+from delta_gym.firmware.gate import ContactGate, HandGate, OscillationGate, as_gate, as_hand_gate, as_oscillation_gate
 from delta_gym.firmware.observer import ForceObserver
 from delta_gym.firmware.safety import SoftBoundary, as_boundary
 from delta_gym.firmware.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
@@ -120,6 +120,9 @@ class DeltaHapticEnv(gym.Env):
         hand_gate: switch the control-rate residual off while nobody holds the handle
             (``firmware.gate.HandGate``), judged from the force sensor (``force_sensor=True``) or the
             virtual force sensor (``observer=True``; one of the two is required).
+        oscillation_gate: take the control-rate residual down while the hand's force, read as the hand
+            gate reads it, rings above the operator's motion (``firmware.gate.OscillationGate``: True
+            for its defaults, or a dict of its fields).
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).
     """
@@ -158,6 +161,7 @@ class DeltaHapticEnv(gym.Env):
         contact_gate: bool | dict | ContactGate = False,
         soft_boundary: bool | dict | SoftBoundary = False,
         hand_gate: bool | dict | HandGate = False,
+        oscillation_gate: bool | dict | OscillationGate = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
     ) -> None:
@@ -201,6 +205,11 @@ class DeltaHapticEnv(gym.Env):
         hand = as_hand_gate(hand_gate)
         if hand is not None and not (force_sensor or observer):
             raise DeltaInputError("hand_gate needs force_sensor=True or observer=True to tell a held handle")
+        oscillation = as_oscillation_gate(oscillation_gate)
+        if oscillation is not None and not (force_sensor or observer):
+            raise DeltaInputError(
+                "oscillation_gate needs force_sensor=True or observer=True: it watches the hand's force"
+            )
         law = make_residual_law(residual_law, params)
         for need, have, what in (
             ("needs_force_sensor", force_sensor, "force_sensor"),
@@ -240,6 +249,7 @@ class DeltaHapticEnv(gym.Env):
                 gate,
                 as_boundary(soft_boundary),
                 hand,
+                oscillation,
             )
         except BaseException:
             self.sim.close()

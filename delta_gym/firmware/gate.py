@@ -1,4 +1,6 @@
-"""The contact gate: near a virtual object the residual hands its authority over to the rendering.
+"""The device's gates: when the servo loop takes authority from the residual.
+
+The contact gate: near a virtual object the residual hands its authority over to the rendering.
 
 A feed-forward along the motion (a learned residual or the identified dynamics) makes free space
 lighter, but at a wall it fights the rendered force: it brings the handle in faster, so the impact is
@@ -7,6 +9,9 @@ real haptic renderer knows where its virtual objects are, so the servo loop scal
 (the control-rate action and the 1 kHz law together) by a weight that is 1 far from every surface,
 falls linearly to 0 from ``on_m`` to ``off_m`` of clearance, and is 0 in contact. Free space is
 untouched (infinite clearance); what the wall renders is the static compensator's alone.
+
+The hand gate (``HandGate``) switches the control-rate residual off on a released handle; the
+oscillation gate (``OscillationGate``) takes it down while the hand and the device ring.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from delta_gym.errors import DeltaInputError, check_nonnegative
+from delta_gym.errors import DeltaInputError, check_nonnegative, check_number, check_positive
 from delta_gym.model.config import as_option
 
 
@@ -117,3 +122,90 @@ class ReleaseDetector:
         if self._quiet_since_s is None:
             self._quiet_since_s = time_s
         return time_s - self._quiet_since_s >= self.hold_s
+
+
+@dataclass(frozen=True)
+class OscillationGate:
+    """Takes the control-rate residual down while the hand's force rings.
+
+    A residual learned for one operator can make another one's grip resonate with the device: with the
+    heavy arm and the firm grip at the corners of the Mix world's ranges (grip 1,500 N/m), the shipped
+    residual over observer feedback drives a limit cycle at 13.5-13.7 Hz, 6-9 N in the virtual force
+    sensor's estimate. Operators move the handle below about 5 Hz, so the servo loop watches the force
+    it reads (the force sensor's reading where there is one, else the estimate) above the motion:
+    through two first-order high-passes at ``highpass_hz``, its mean square through a low-pass at
+    ``envelope_hz``, as the amplitude sqrt(2 e) of a sinusoid. While that amplitude exceeds
+    ``threshold_n`` the held residual's weight falls by 1 per ``fall_s`` (down to ``min_weight``); below
+    it, the weight climbs back by 1 per ``rise_s``. The 1 kHz law is not gated: observer feedback at its
+    default gain holds every operator of the Mix world's ranges on its own.
+
+    Defaults chosen on training seeds (docs, "The oscillation gate"): with the nominal operator the
+    amplitude stays under 2 N on every free-space class, so the gate never acts; the slow recovery
+    keeps a ringing hand's residual down for the rest of an episode instead of letting it ring again.
+    """
+
+    threshold_n: float = 2.0
+    highpass_hz: float = 8.0
+    envelope_hz: float = 10.0
+    fall_s: float = 0.05
+    rise_s: float = 30.0
+    min_weight: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("threshold_n", "highpass_hz", "envelope_hz", "fall_s", "rise_s"):
+            check_positive(getattr(self, name), f"OscillationGate.{name}")
+        check_number(self.min_weight, "OscillationGate.min_weight", 0.0, 1.0)
+
+
+def as_oscillation_gate(spec) -> OscillationGate | None:
+    """An ``OscillationGate`` from True (the defaults), False/None (none), a dict of fields or a gate."""
+    return as_option(spec, OscillationGate, "oscillation_gate")
+
+
+class OscillationDetector:
+    """The running state of an ``OscillationGate`` at a servo period ``dt_s``, on plain floats:
+    ``weight(f)`` once per tick with the force read (three floats) gives the residual's weight."""
+
+    def __init__(self, gate: OscillationGate, dt_s: float) -> None:
+        self.gate = gate
+        self._hp = math.exp(-2.0 * math.pi * gate.highpass_hz * dt_s)
+        self._lp = 1.0 - math.exp(-2.0 * math.pi * gate.envelope_hz * dt_s)
+        self._threshold_sq = 0.5 * gate.threshold_n**2  # on the mean square: amplitude^2 / 2
+        self._fall = dt_s / gate.fall_s
+        self._rise = dt_s / gate.rise_s
+        self.reset()
+
+    def reset(self) -> None:
+        self._prev: tuple[float, float, float] | None = None
+        self._y1 = self._y2 = (0.0, 0.0, 0.0)
+        self._energy = 0.0
+        #: The residual's weight now, in [min_weight, 1].
+        self.value = 1.0
+
+    @property
+    def amplitude_n(self) -> float:
+        """The envelope now: the amplitude (N) of a sinusoid with the filtered force's mean square."""
+        return math.sqrt(2.0 * self._energy)
+
+    def weight(self, f: tuple[float, float, float]) -> float:
+        """Advance one tick with the force ``f`` (N) and return the weight."""
+        p = self._prev
+        self._prev = f
+        if p is None:  # the first reading: nothing to difference yet
+            return self.value
+        a, y1, y2 = self._hp, self._y1, self._y2
+        n0 = a * (y1[0] + f[0] - p[0])
+        n1 = a * (y1[1] + f[1] - p[1])
+        n2 = a * (y1[2] + f[2] - p[2])
+        m0 = a * (y2[0] + n0 - y1[0])
+        m1 = a * (y2[1] + n1 - y1[1])
+        m2 = a * (y2[2] + n2 - y1[2])
+        self._y1, self._y2 = (n0, n1, n2), (m0, m1, m2)
+        self._energy += self._lp * (m0 * m0 + m1 * m1 + m2 * m2 - self._energy)
+        w = self.value
+        if self._energy > self._threshold_sq:
+            w = max(self.gate.min_weight, w - self._fall)
+        elif w < 1.0:
+            w = min(1.0, w + self._rise)
+        self.value = w
+        return w

@@ -13,9 +13,9 @@ reading, advances the device one tick, and reads it again:
 5. the static compensator T = dU/dalpha + J^T F_des;
 6. the command: compensator + the held residual (the control-rate action, N m) + the 1 kHz
    residual law's torque, if there is a law. Optional guards shape the residual part: the hand gate
-   (no action on a released handle), the contact gate (none near and in contact with a virtual
-   object: ``firmware.gate``) and the soft boundary (a joint past its moving edge gets a spring-damper
-   instead: ``firmware.safety``).
+   (no action on a released handle), the oscillation gate (less while the hand's force rings), the
+   contact gate (none near and in contact with a virtual object: ``firmware.gate``) and the soft
+   boundary (a joint past its moving edge gets a spring-damper instead: ``firmware.safety``).
 
 A *residual law* is any object with ``reset()`` and ``torque(state) -> (3,) N m``, called once per
 tick with the loop's ``ServoState``: a structured feed-forward or an observer-based controller lives
@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 
 from delta_gym.errors import DeltaInputError, check_number
-from delta_gym.firmware.gate import ContactGate, HandGate, ReleaseDetector
+from delta_gym.firmware.gate import ContactGate, HandGate, OscillationDetector, OscillationGate, ReleaseDetector
 from delta_gym.firmware.observer import ForceObserver
 from delta_gym.firmware.protocol import DeviceProtocol
 from delta_gym.firmware.safety import SoftBoundary
@@ -68,8 +68,9 @@ class ServoState:
     (what the next tick sends to the drive); ``hand_force_est_n`` (the virtual force sensor's);
     ``hand_force_reading_n`` (the force sensor's latest reading, zero without one). Floats:
     ``clearance_m`` (to the nearest virtual surface, inf in free space), ``contact_gate_weight`` (the
-    residual's share, 1 without a gate) and ``hand_gate_weight`` (0 while the hand gate says the handle
-    is released, else 1)."""
+    residual's share, 1 without a gate), ``hand_gate_weight`` (0 while the hand gate says the handle
+    is released, else 1) and ``oscillation_gate_weight`` (the held residual's share the oscillation
+    gate leaves, 1 without one)."""
 
     __slots__ = ("_loop",)
 
@@ -115,6 +116,7 @@ class ServoState:
     clearance_m = property(lambda self: self._loop._clear)
     contact_gate_weight = property(lambda self: self._loop._gate_w)
     hand_gate_weight = property(lambda self: self._loop._hand_w)
+    oscillation_gate_weight = property(lambda self: self._loop._osc_w)
 
 
 class ResidualLaw(Protocol):
@@ -184,6 +186,8 @@ class ServoLoop:
             gets the boundary's torque instead of the residual.
         hand_gate: an optional ``firmware.gate.HandGate``: the held residual is off while the hand's
             force (``set_hand_force_reading``, else the observer's estimate) says nobody holds the handle.
+        oscillation_gate: an optional ``firmware.gate.OscillationGate``: the held residual is taken down
+            while that force rings above the operator's motion.
     """
 
     def __init__(
@@ -197,6 +201,7 @@ class ServoLoop:
         contact_gate: ContactGate | None = None,
         soft_boundary: SoftBoundary | None = None,
         hand_gate: HandGate | None = None,
+        oscillation_gate: OscillationGate | None = None,
     ) -> None:
         if not isinstance(device, DeviceProtocol):
             raise DeltaInputError(f"device must provide the firmware's DeviceProtocol, got {type(device).__name__}")
@@ -217,6 +222,7 @@ class ServoLoop:
             ("contact_gate", contact_gate, ContactGate),
             ("soft_boundary", soft_boundary, SoftBoundary),
             ("hand_gate", hand_gate, HandGate),
+            ("oscillation_gate", oscillation_gate, OscillationGate),
         ):
             if value is not None and not isinstance(value, cls):
                 raise DeltaInputError(f"{name} must be a {cls.__name__} or None, got {type(value).__name__}")
@@ -226,6 +232,9 @@ class ServoLoop:
         self._release = None if hand_gate is None else ReleaseDetector(hand_gate.release_force_n, hand_gate.hold_s)
         self._hand_reading: tuple[float, float, float] | None = None
         self._hand_w = 1.0
+        self.oscillation_gate = oscillation_gate
+        self._osc = None if oscillation_gate is None else OscillationDetector(oscillation_gate, device.dt_s)
+        self._osc_w = 1.0
         self._reset_time_s = 0.0
         self._bound = (None, None, None)
         #: Servo ticks on which the soft boundary held at least one joint (since construction).
@@ -295,6 +304,9 @@ class ServoLoop:
         self._res = self._law = _ZERO3
         self._hand_reading = None
         self._hand_w = 1.0
+        self._osc_w = 1.0
+        if self._osc is not None:
+            self._osc.reset()
         self._reset_time_s = self.device.time_s
         if self._release is not None:
             self._release.reset(self.hand_gate.start_released)
@@ -328,7 +340,7 @@ class ServoLoop:
 
     def _command(self) -> None:
         c, r = self._comp, self._res
-        h = self._hand_w
+        h = self._hand_w * self._osc_w
         if h != 1.0:
             r = (h * r[0], h * r[1], h * r[2])
         if self.residual_law is not None:
@@ -422,4 +434,6 @@ class ServoLoop:
             self._law = (float(law[0]), float(law[1]), float(law[2]))
         if self._release is not None:
             self._update_hand_gate(ca, sa)
+        if self._osc is not None:
+            self._osc_w = self._osc.weight(self._hand_reading or self._fhat)
         self._command()
