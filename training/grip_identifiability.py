@@ -1,7 +1,7 @@
 """How well the operator's grip can be told from what a device without a force sensor observes.
 
     python training/grip_identifiability.py [--episodes 300] [--episode-s 1] [--histories 1,4,16,32]
-        [--targets grip_stiffness_npm,mass_kg] [--force-sensor]
+        [--targets grip_stiffness_npm,mass_kg] [--force-sensor] [--probe-n 0.3 --probe-hz 11,13,17]
 
 Runs observer feedback alone (the sensorless residuals' law and gates) on the Mix world's free-space
 classes with an operator drawn per episode, on training seeds (60,000+), records the device's
@@ -13,19 +13,80 @@ ridge takes its penalty there) and test; the printed R^2 are on the test episode
 that schedules a gain by the grip can do no better than what this regression can tell; R^2 <= 0 is no
 better than the mean. ``--force-sensor`` adds a Nano17's reading of the hand force to the
 observation, as a device with a sensor in its handle has it.
+
+``--probe-n A`` makes the device probe the hand: the servo loop adds a force of amplitude A (N) along
+x, y and z, each a sinusoid at its own frequency (``--probe-hz``), from the start of every episode, and
+demodulates the handle's velocity estimate and the virtual force sensor's estimate against each
+(a lock-in with a time constant of ``--probe-tau-s``); the 12 demodulated values join the
+observation. ``--skip-s`` leaves each episode's first seconds out of the fits (the lock-in settling).
+The printed felt force is the RMS of the force error over every step, probe included: run with
+``--probe-n 0`` for the same episodes without one.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 
 import numpy as np
 
 
+class ProbedLaw:
+    """Observer feedback (the sensorless residuals' law) plus a probe force J^T F_p, F_p along x, y
+    and z a sinusoid of ``amplitude_n`` at ``freqs_hz[k]``, and a lock-in of the handle's velocity
+    estimate and the virtual force sensor's estimate against each (``features``: per axis, the
+    velocity's sine and cosine parts, then the force's, low-passed with ``tau_s``)."""
+
+    needs_observer = True
+
+    def __init__(self, amplitude_n: float, freqs_hz: tuple[float, float, float], tau_s: float) -> None:
+        from delta_gym.firmware.force_feedback import ForceFeedbackLaw
+
+        self.law = ForceFeedbackLaw(source="observer")
+        self.amplitude_n, self.freqs_hz, self.tau_s = amplitude_n, freqs_hz, tau_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.law.reset()
+        self.features = [0.0] * 12
+        self._t0: float | None = None
+        self._prev_t: float | None = None
+
+    def torque(self, state) -> tuple[float, float, float]:
+        from delta_gym.model.kinematics import jacobian_t_product_floats
+
+        law = self.law.torque(state)
+        t = state.time_s
+        if self._t0 is None:
+            self._t0 = t
+        dt = 0.0 if self._prev_t is None else t - self._prev_t
+        self._prev_t = t
+        t -= self._t0
+        g = dt / self.tau_s
+        v, f, a = state.floats("handle_vel_mps"), state.floats("hand_force_est_n"), self.features
+        push = []
+        for k in range(3):
+            w = 2.0 * math.pi * self.freqs_hz[k] * t
+            s, c = math.sin(w), math.cos(w)
+            for j, x in enumerate((2.0 * v[k] * s, 2.0 * v[k] * c, 2.0 * f[k] * s, 2.0 * f[k] * c)):
+                a[4 * k + j] += g * (x - a[4 * k + j])
+            push.append(self.amplitude_n * s)
+        alpha = state.floats("alpha_rad")
+        ca = (math.cos(alpha[0]), math.cos(alpha[1]), math.cos(alpha[2]))
+        sa = (math.sin(alpha[0]), math.sin(alpha[1]), math.sin(alpha[2]))
+        p = jacobian_t_product_floats(ca, sa, state.floats("handle_pos_m"), push, self.law.params)
+        return (law[0] + p[0], law[1] + p[1], law[2] + p[2])
+
+
 def collect(
-    episodes: int, episode_s: float, force_sensor: bool = False, seed_base: int = 60_000
-) -> tuple[list[np.ndarray], list]:
-    """Per episode, the observations (steps x size) and the operator (``ArmParams``)."""
+    episodes: int,
+    episode_s: float,
+    force_sensor: bool = False,
+    seed_base: int = 60_000,
+    probe: ProbedLaw | None = None,
+) -> tuple[list[np.ndarray], list, float]:
+    """Per episode, the observations (steps x size; with a probe, its lock-in's 12 values appended) and
+    the operator (``ArmParams``); and the felt force error's RMS over every step (N)."""
     from delta_gym.control.force_feedback import OBSERVER_FEEDBACK_ENV_KWARGS
     from delta_gym.envs.haptic_env import DeltaHapticEnv
 
@@ -33,28 +94,33 @@ def collect(
         task="mix",
         episode_s=episode_s,
         compensator="calibrated",
-        residual_law="force-feedback-observer",
+        residual_law=probe or "force-feedback-observer",
         task_kwargs={"weights": {"free": 0.5, "flick": 0.25, "long": 0.25}, "let_go_probability": 0.0},
         **OBSERVER_FEEDBACK_ENV_KWARGS,
         force_sensor=force_sensor,
         force_sensor_model="nano17" if force_sensor else None,
     )
-    obs_list, arms = [], []
+    obs_list, arms, err_sq = [], [], []
     zero = np.zeros(3, dtype=np.float32)
+
+    def row(obs: np.ndarray) -> np.ndarray:
+        return obs if probe is None else np.concatenate([obs, np.array(probe.features, dtype=np.float32)])
+
     try:
         for k in range(episodes):
             obs, _ = env.reset(seed=seed_base + k)
-            rows = [obs]
+            rows = [row(obs)]
             while True:
-                obs, _, term, trunc, _ = env.step(zero)
-                rows.append(obs)
+                obs, _, term, trunc, info = env.step(zero)
+                rows.append(row(obs))
+                err_sq.append(info["force_error_rms_n"] ** 2)
                 if term or trunc:
                     break
             obs_list.append(np.array(rows, dtype=np.float32))
             arms.append(env.hand.params)
     finally:
         env.close()
-    return obs_list, arms
+    return obs_list, arms, math.sqrt(float(np.mean(err_sq)))
 
 
 def windows(obs: np.ndarray, history: int) -> np.ndarray:
@@ -119,9 +185,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--histories", default="1,4,16,32", help="history lengths H to fit, in control steps")
     parser.add_argument("--force-sensor", action="store_true", help="observe a Nano17's reading of the hand force")
     parser.add_argument("--targets", default="grip_stiffness_npm,mass_kg", help="ArmParams fields to regress")
+    parser.add_argument("--probe-n", type=float, default=0.0, help="amplitude of a probe force along x, y, z (N)")
+    parser.add_argument("--probe-hz", default="11,13,17", help="the probe's frequencies along x, y, z (Hz)")
+    parser.add_argument("--probe-tau-s", type=float, default=0.2, help="time constant of the probe's lock-in (s)")
+    parser.add_argument("--skip-s", type=float, default=0.0, help="leave each episode's first seconds out of the fits")
     args = parser.parse_args(argv)
     if args.episodes < 10:
         parser.error("--episodes must be at least 10: the validation and test fifths need two grips each")
+    try:
+        freqs = tuple(float(v) for v in args.probe_hz.split(","))
+    except ValueError:
+        parser.error(f"--probe-hz takes three frequencies, got {args.probe_hz!r}")
+    if len(freqs) != 3 or not all(0.0 < f < 500.0 for f in freqs):
+        parser.error(f"--probe-hz takes three frequencies in (0, 500) Hz, got {args.probe_hz!r}")
+    if not (math.isfinite(args.probe_n) and args.probe_n >= 0.0):
+        parser.error(f"--probe-n must be a force >= 0, got {args.probe_n}")
+    if not (math.isfinite(args.probe_tau_s) and args.probe_tau_s > 0.0):
+        parser.error(f"--probe-tau-s must be > 0, got {args.probe_tau_s}")
+    if not (math.isfinite(args.skip_s) and 0.0 <= args.skip_s < args.episode_s):
+        parser.error(f"--skip-s must be in [0, --episode-s), got {args.skip_s}")
     import torch
 
     torch.set_num_threads(1)
@@ -131,18 +213,23 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(targets) - set(ARM_RANGES)
     if unknown:
         parser.error(f"--targets: {sorted(unknown)} are not drawn per episode; choose from {tuple(ARM_RANGES)}")
-    obs_list, arms = collect(args.episodes, args.episode_s, args.force_sensor)
+    probe = ProbedLaw(args.probe_n, freqs, args.probe_tau_s) if args.probe_n > 0.0 else None
+    obs_list, arms, felt_n = collect(args.episodes, args.episode_s, args.force_sensor, probe=probe)
     n = len(obs_list)
     cuts = (0, (3 * n) // 5, (4 * n) // 5, n)
+    skip = int(round(args.skip_s * 100))  # control steps at 100 Hz
     print(
         f"{n} episodes of {args.episode_s:g} s (fit / validation / test:"
-        f" {cuts[1]} / {cuts[2] - cuts[1]} / {n - cuts[2]})" + (", with a force sensor" if args.force_sensor else "")
+        f" {cuts[1]} / {cuts[2] - cuts[1]} / {n - cuts[2]})"
+        + (", with a force sensor" if args.force_sensor else "")
+        + (f", probed with {args.probe_n:g} N at {args.probe_hz} Hz" if probe else "")
+        + f"; felt force error {felt_n:.3f} N RMS"
     )
     for h in (int(v) for v in args.histories.split(",")):
-        xs = [windows(o, h) for o in obs_list]
+        xs = [windows(o, h)[skip:] for o in obs_list]
         for target in targets:
             values = np.array([getattr(arm, target) for arm in arms])
-            ys = [np.full(len(o), v) for o, v in zip(obs_list, values, strict=True)]
+            ys = [np.full(len(x), v) for x, v in zip(xs, values, strict=True)]
             parts = [
                 (np.concatenate(xs[a:b]), np.concatenate(ys[a:b])) for a, b in zip(cuts[:-1], cuts[1:], strict=True)
             ]
