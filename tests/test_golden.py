@@ -23,7 +23,8 @@ residual with a history of 4 observations joined (regenerated again: no other ro
 force-sensor residual with an asymmetric critic joined (regenerated again); then force feedback at
 1 kHz (on the force sensor and on the virtual force sensor) and the two residuals over it joined (no
 other row's values moved; the tolerances of networks listed after the new ones moved, the
-perturbations being drawn in another order).
+perturbations being drawn in another order); then the residual over observer feedback behind the
+oscillation gate joined (regenerated again, the same way: no other row's values moved).
 """
 
 import dataclasses
