@@ -367,7 +367,9 @@ class ServoLoop:
         other = None
         if f is None:
             f = getattr(self.residual_law, "hand_force_n", None) or self._fhat
-            r = self._res
+            r, w = self._res, self._osc_w  # the residual as the oscillation gate lets it push
+            if w != 1.0:
+                r = (w * r[0], w * r[1], w * r[2])
             if gate.explain_residual and self._hand_w != 0.0 and r != _ZERO3:
                 push = jacobian_inv_t_product_floats(ca, sa, self._pos, r, self.device.params)
                 other = (f[0] + push[0], f[1] + push[1], f[2] + push[2])
