@@ -203,13 +203,13 @@ class DeltaHapticEnv(gym.Env):
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
-        if hand is not None and not (force_sensor or observer):
-            raise DeltaInputError("hand_gate needs force_sensor=True or observer=True to tell a held handle")
         oscillation = as_oscillation_gate(oscillation_gate)
-        if oscillation is not None and not (force_sensor or observer):
-            raise DeltaInputError(
-                "oscillation_gate needs force_sensor=True or observer=True: it watches the hand's force"
-            )
+        for name, value, why in (
+            ("hand_gate", hand, "to tell a held handle"),
+            ("oscillation_gate", oscillation, "to watch the hand's force"),
+        ):  # both read the hand's force: the force sensor's reading or the virtual force sensor's
+            if value is not None and not (force_sensor or observer):
+                raise DeltaInputError(f"{name} needs force_sensor=True or observer=True {why}")
         law = make_residual_law(residual_law, params)
         for need, have, what in (
             ("needs_force_sensor", force_sensor, "force_sensor"),
