@@ -40,6 +40,17 @@ def test_diagnose_with_another_operator(capsys):
         mod.main(["exact", "--sections", "slow", "--arm", "{mass_kg: -1}"])
 
 
+def test_diagnose_a_baseline_with_more_device_options(capsys):
+    """``--gated`` reaches a baseline too: dither changes what the exact statics feel on slow reaches."""
+    mod = _module()
+    felt = {}
+    for gated in ([], ["--gated", "{dither: {amplitude_nm: 0.04}}"]):
+        assert mod.main(["exact", "--sections", "slow", "--episodes", "1", *gated]) == 0
+        line = capsys.readouterr().out.strip().splitlines()[-1]
+        felt[bool(gated)] = json.loads(line[line.index("{") : line.index("}") + 1])["slow"]
+    assert felt[True] != felt[False] and felt[True] > 0
+
+
 def test_felt_force_by_speed_splits_the_error():
     """The bands partition the control steps and the squared error; each band's RMS is its own."""
     import numpy as np

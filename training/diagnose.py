@@ -12,7 +12,7 @@ benchmark.
 
 A run folder means its final policy; ``force-feedback:G`` the benchmark's force feedback at gain G,
 ``force-feedback-observer:G`` the same on the virtual force sensor (with the sensorless residuals' gates).
-``--gated`` adds device-controller options to the policy's own;
+``--gated`` adds device-controller options to the controller's own (a policy's or a baseline's);
 ``--compensator`` replaces its static compensator; ``--arm`` runs the free-space classes with another
 operator: ``firm`` or ``relaxed`` (the corners of the Mix world's operator ranges, ``ARMS``) or a YAML
 mapping of ``ArmParams`` fields; ``--by-speed`` splits each free-space class's force error by the
@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         "what", help=f"a policy zip or run folder, force-feedback[-observer]:GAIN, or one of {tuple(BASELINES)}"
     )
     parser.add_argument("--sections", default="slow,fast,long,flick,drift,letgo", help=f"some of {SECTIONS}")
-    parser.add_argument("--gated", default="", metavar="YAML", help="device-controller options added to the policy's")
+    parser.add_argument("--gated", default="", metavar="YAML", help="device-controller options to add")
     parser.add_argument("--compensator", default=None, help="the policy's static compensator instead of its own")
     parser.add_argument("--episodes", type=int, default=4, help="episodes per free-space class")
     parser.add_argument("--arm", default=None, help=f"the free-space operator: one of {tuple(ARMS)} or a YAML mapping")
@@ -86,8 +86,11 @@ def main(argv: list[str] | None = None) -> int:
     else:
         path = Path(args.what)
         ctrl = ResidualPolicyController.load(path, compensator=args.compensator)
-        if args.gated:
-            ctrl = ctrl.with_env_kwargs(yaml.safe_load(args.gated), f"{ctrl.name}, gated")
+    gated = yaml.safe_load(args.gated) if args.gated else {}
+    if gated and isinstance(ctrl, ResidualPolicyController):
+        ctrl = ctrl.with_env_kwargs(gated, f"{ctrl.name}, gated")
+    elif gated:  # a baseline, with more device-controller options
+        ctrl.env_kwargs = {**(getattr(ctrl, "env_kwargs", None) or {}), **gated}
     out: dict[str, float] = {}
     t0 = time.perf_counter()
     for name in args.sections.split(","):

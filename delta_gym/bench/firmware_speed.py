@@ -167,6 +167,7 @@ def build_replay_servo(record_ticks: int = 2000, seed: int = 0) -> tuple[ServoLo
             soft_boundary=s.soft_boundary,
             hand_gate=s.hand_gate,
             oscillation_gate=s.oscillation_gate,
+            dither=s.dither,
         )
         loop.reset(s.force_field)
         return loop, env.layout, env.residual_limit_nm

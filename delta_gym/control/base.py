@@ -53,6 +53,7 @@ CONTROLLER_ENV_KEYS = (
     "soft_boundary",
     "hand_gate",
     "oscillation_gate",
+    "dither",
     "action_mode",
     "residual_limit_nm",
     "control_hz",

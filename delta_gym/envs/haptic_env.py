@@ -49,6 +49,7 @@ from delta_gym.errors import (
     check_number,
     check_positive,
 )
+from delta_gym.firmware.dither import Dither, as_dither
 from delta_gym.firmware.dynamics_law import make_residual_law
 from delta_gym.firmware.force_feedback import check_action_mode, law_gain_scales
 from delta_gym.firmware.gate import ContactGate, HandGate, OscillationGate, as_gate, as_hand_gate, as_oscillation_gate
@@ -123,6 +124,8 @@ class DeltaHapticEnv(gym.Env):
         oscillation_gate: take the control-rate residual down while the hand's force, read as the hand
             gate reads it, rings above the operator's motion (``firmware.gate.OscillationGate``: True
             for its defaults, or a dict of its fields).
+        dither: add a small periodic torque per joint against static friction
+            (``firmware.dither.Dither``: True for its defaults, or a dict of its fields).
         render_mode, render_size: "rgb_array" (tiny renderer) or "human" (PyBullet's GUI; without a
             display it warns and runs headless, ``render()`` then returning None).
     """
@@ -162,6 +165,7 @@ class DeltaHapticEnv(gym.Env):
         soft_boundary: bool | dict | SoftBoundary = False,
         hand_gate: bool | dict | HandGate = False,
         oscillation_gate: bool | dict | OscillationGate = False,
+        dither: bool | dict | Dither = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (320, 240),
     ) -> None:
@@ -250,6 +254,7 @@ class DeltaHapticEnv(gym.Env):
                 as_boundary(soft_boundary),
                 hand,
                 oscillation,
+                as_dither(dither),
             )
         except BaseException:
             self.sim.close()

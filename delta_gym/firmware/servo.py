@@ -30,6 +30,7 @@ from typing import Protocol
 import numpy as np
 
 from delta_gym.errors import DeltaInputError, check_number
+from delta_gym.firmware.dither import Dither, DitherSource
 from delta_gym.firmware.gate import ContactGate, HandGate, OscillationDetector, OscillationGate, ReleaseDetector
 from delta_gym.firmware.observer import ForceObserver
 from delta_gym.firmware.protocol import DeviceProtocol
@@ -188,6 +189,8 @@ class ServoLoop:
             force (``set_hand_force_reading``, else the observer's estimate) says nobody holds the handle.
         oscillation_gate: an optional ``firmware.gate.OscillationGate``: the held residual is taken down
             while that force rings above the operator's motion.
+        dither: an optional ``firmware.dither.Dither``: a small periodic torque per joint against
+            static friction, added to the command (scaled by the hand and contact gates if ``gated``).
     """
 
     def __init__(
@@ -202,6 +205,7 @@ class ServoLoop:
         soft_boundary: SoftBoundary | None = None,
         hand_gate: HandGate | None = None,
         oscillation_gate: OscillationGate | None = None,
+        dither: Dither | None = None,
     ) -> None:
         if not isinstance(device, DeviceProtocol):
             raise DeltaInputError(f"device must provide the firmware's DeviceProtocol, got {type(device).__name__}")
@@ -223,6 +227,7 @@ class ServoLoop:
             ("soft_boundary", soft_boundary, SoftBoundary),
             ("hand_gate", hand_gate, HandGate),
             ("oscillation_gate", oscillation_gate, OscillationGate),
+            ("dither", dither, Dither),
         ):
             if value is not None and not isinstance(value, cls):
                 raise DeltaInputError(f"{name} must be a {cls.__name__} or None, got {type(value).__name__}")
@@ -235,6 +240,10 @@ class ServoLoop:
         self.oscillation_gate = oscillation_gate
         self._osc = None if oscillation_gate is None else OscillationDetector(oscillation_gate, device.dt_s)
         self._osc_w = 1.0
+        self.dither = dither
+        self._dither = None if dither is None else DitherSource(dither)
+        self._dither_gated = dither is not None and dither.gated
+        self._dth = _ZERO3
         self._reset_time_s = 0.0
         self._bound = (None, None, None)
         #: Servo ticks on which the soft boundary held at least one joint (since construction).
@@ -301,7 +310,7 @@ class ServoLoop:
             self.observer.reset(a)
         self._pos = encoder_fk_floats(a[0], a[1], a[2], self.device.params)
         self._ad = self._add = self._pv = _ZERO3
-        self._res = self._law = _ZERO3
+        self._res = self._law = self._dth = _ZERO3
         self._hand_reading = None
         self._hand_w = 1.0
         self._osc_w = 1.0
@@ -349,6 +358,10 @@ class ServoLoop:
         g = self._gate_w
         if g != 1.0:
             r = (g * r[0], g * r[1], g * r[2])
+        d = self._dth
+        if d is not _ZERO3:
+            k = self._hand_w * g if self._dither_gated else 1.0
+            r = (r[0] + k * d[0], r[1] + k * d[1], r[2] + k * d[2])
         b = self._bound
         if b[0] is not None or b[1] is not None or b[2] is not None:
             # The closed chain couples the joints: a residual left on the others drives the held one on.
@@ -438,4 +451,6 @@ class ServoLoop:
             self._update_hand_gate(ca, sa)
         if self._osc is not None:
             self._osc_w = self._osc.weight(self._hand_reading or self._fhat)
+        if self._dither is not None:
+            self._dth = self._dither.torque(device.time_s - self._reset_time_s)
         self._command()
