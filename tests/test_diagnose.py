@@ -51,6 +51,19 @@ def test_diagnose_a_baseline_with_more_device_options(capsys):
     assert felt[True] != felt[False] and felt[True] > 0
 
 
+def test_diagnose_on_another_drive(capsys):
+    """``--drive`` puts every section on another drive: less friction, a lighter slow reach."""
+    mod = _module()
+    felt = {}
+    for drive in ([], ["--drive", "{motor_coulomb_nm: 0.002, bearing_coulomb_nm: 0.0025}"]):
+        assert mod.main(["exact", "--sections", "slow", "--episodes", "1", *drive]) == 0
+        line = capsys.readouterr().out.strip().splitlines()[-1]
+        felt[bool(drive)] = json.loads(line[line.index("{") : line.index("}") + 1])["slow"]
+    assert 0 < felt[True] < felt[False]
+    with pytest.raises(DeltaInputError, match="motor_coulomb_nm"):
+        mod.main(["exact", "--sections", "slow", "--drive", "{motor_coulomb_nm: -1}"])
+
+
 def test_felt_force_by_speed_splits_the_error():
     """The bands partition the control steps and the squared error; each band's RMS is its own."""
     import numpy as np

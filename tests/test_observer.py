@@ -104,3 +104,23 @@ def test_env_puts_the_observer_estimate_in_the_observation():
         assert np.corrcoef(est[50:], true[50:])[0, 1] > 0.8  # measured 0.94 along the wall's normal
     finally:
         env.close()
+
+
+def test_the_observers_friction_model_takes_a_margin():
+    """``observer_friction_scale`` scales the identified Coulomb and viscous friction the estimate assumes;
+    a model with more friction than the device reads a moving, released handle as pushed along its motion."""
+    from delta_gym.envs.haptic_env import DeltaHapticEnv
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.model.dynamics import load_dynamics
+
+    ident = load_dynamics()
+    env = DeltaHapticEnv(observer=True, observer_friction_scale=0.5)
+    try:
+        f = env.servo.observer.friction
+        assert f.coulomb_nm == pytest.approx(0.5 * ident.coulomb_nm) and f.viscous_nms == 0.5 * ident.viscous_nms
+        assert f.platform_mass_kg == ident.platform_mass_kg
+    finally:
+        env.close()
+    for bad in (-0.1, 2.5, float("nan")):
+        with pytest.raises(DeltaInputError, match="observer_friction_scale"):
+            DeltaHapticEnv(observer=True, observer_friction_scale=bad)

@@ -9,15 +9,17 @@ benchmark.
     python training/diagnose.py fitted --arm firm      # free space with another operator
     python training/diagnose.py exact --sections slow --by-speed    # where the force error is felt
     python training/diagnose.py force-feedback:8 --arm firm     # force feedback at another gain
+    python training/diagnose.py fitted --drive "{motor_coulomb_nm: 0.003}"    # a device with less friction
 
 A run folder means its final policy; ``force-feedback:G`` the benchmark's force feedback at gain G,
 ``force-feedback-observer:G`` the same on the virtual force sensor (with the sensorless residuals' gates).
 ``--gated`` adds device-controller options to the controller's own (a policy's or a baseline's);
 ``--compensator`` replaces its static compensator; ``--arm`` runs the free-space classes with another
 operator: ``firm`` or ``relaxed`` (the corners of the Mix world's operator ranges, ``ARMS``) or a YAML
-mapping of ``ArmParams`` fields; ``--by-speed`` splits each free-space class's force error by the
-handle's speed (``bench.sections.felt_force_by_speed``). 4 episodes per free-space class, 8 let-go
-episodes.
+mapping of ``ArmParams`` fields; ``--drive`` runs every section on another drive (a YAML mapping of
+``DriveParams`` fields; the controller's models stay the nominal device's); ``--by-speed`` splits each
+free-space class's force error by the handle's speed (``bench.sections.felt_force_by_speed``). 4
+episodes per free-space class, 8 let-go episodes.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--compensator", default=None, help="the policy's static compensator instead of its own")
     parser.add_argument("--episodes", type=int, default=4, help="episodes per free-space class")
     parser.add_argument("--arm", default=None, help=f"the free-space operator: one of {tuple(ARMS)} or a YAML mapping")
+    parser.add_argument("--drive", default=None, help="the device's drive: a YAML mapping of DriveParams fields")
     parser.add_argument("--by-speed", action="store_true", help="split free space's force error by handle speed")
     args = parser.parse_args(argv)
 
@@ -61,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     from delta_gym.bench.config import BenchConfig
     from delta_gym.control.force_feedback import ForceFeedbackController
     from delta_gym.control.residual import ResidualPolicyController
+    from delta_gym.device.drive import DriveParams
     from delta_gym.errors import DeltaInputError
     from delta_gym.firmware.force_feedback import FEEDBACK_LAWS
     from delta_gym.model.config import as_config
@@ -74,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         corner = ARMS.get(args.arm)
         spec = yaml.safe_load(args.arm) if corner is None else {k: r[corner] for k, r in ARM_RANGES.items()}
         arm = as_config(spec if isinstance(spec, dict) else args.arm, ArmParams, "arm")  # else a file
+    drive = None if args.drive is None else as_config(yaml.safe_load(args.drive), DriveParams, "drive")
     cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=8, episodes=args.episodes, wall_episodes=2)
     if args.what in BASELINES:
         ctrl = next(c for c in default_controllers() if c.name.startswith(BASELINES[args.what]))
@@ -95,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for name in args.sections.split(","):
         if name in ("slow", "fast", "long", "flick"):
-            rolls = S.free_rollouts(ctrl, cfg, kind=name, arm=arm)
+            rolls = S.free_rollouts(ctrl, cfg, kind=name, arm=arm, drive=drive)
             if args.by_speed:
                 print(f"{name}, by handle speed:")
                 for b in S.felt_force_by_speed(rolls):
@@ -106,11 +111,11 @@ def main(argv: list[str] | None = None) -> int:
                     )
             result, key = S.free_scores(rolls, name), f"free_{name}_rms_n"
         elif name == "drift":
-            result, key = S.drift_section(ctrl, cfg), "drift_mmps"
+            result, key = S.drift_section(ctrl, cfg, drive=drive), "drift_mmps"
         elif name == "letgo":
-            result, key = S.letgo_section(ctrl, cfg), "letgo_drift_mmps"
+            result, key = S.letgo_section(ctrl, cfg, drive=drive), "letgo_drift_mmps"
         else:
-            result, key = S.wall_section(ctrl, cfg), "wall_rms_n"
+            result, key = S.wall_section(ctrl, cfg, drive=drive), "wall_rms_n"
         out[name] = round(result["values"][key], 3)
         print(f"{name}: {out[name]} (95 % interval {result['ci95'].get(key)})", flush=True)
     print(args.what, json.dumps(out), f"{time.perf_counter() - t0:.0f} s")

@@ -144,11 +144,20 @@ def _free_intervals(rollouts: list[dict], prefix: str) -> dict[str, list[float]]
     }
 
 
-def _env(controller: Controller, calibration: str | None, params: DeltaParams | None, **kwargs) -> DeltaHapticEnv:
-    """An env of this controller (its compensator, sensor and 1 kHz law) on the device of ``params``."""
+def _env(
+    controller: Controller,
+    calibration: str | None,
+    params: DeltaParams | None,
+    drive: DriveParams | None = None,
+    **kwargs,
+) -> DeltaHapticEnv:
+    """An env of this controller (its compensator, sensor and 1 kHz law) on the device of ``params``
+    and ``drive`` (None: the nominal ones)."""
     common = {**controller_env_kwargs(controller), "calibration": calibration}
     if params is not None:
         common["params"] = params
+    if drive is not None:
+        common["drive"] = drive
     return DeltaHapticEnv(**kwargs, **common)
 
 
@@ -232,8 +241,10 @@ def free_rollouts(
     params: DeltaParams | None = None,
     kind: str = "slow",
     arm: ArmParams | None = None,
+    drive: DriveParams | None = None,
 ) -> list[dict[str, np.ndarray]]:
-    """The episodes of ``free_section`` (``run_episode``'s arrays), for a closer look than its metrics."""
+    """The episodes of ``free_section`` (``run_episode``'s arrays), for a closer look than its metrics;
+    ``arm`` and ``drive`` put another operator or another drive in them."""
     tp = _task_params(params)
     if kind in EXTRA_FREE:
         kwargs, offset = EXTRA_FREE[kind]
@@ -241,7 +252,7 @@ def free_rollouts(
     else:
         task, offset = FreeSpaceTask(speed=kind, **tp), 0
     extra = {} if arm is None else {"arm": arm}
-    env = _env(controller, calibration, params, task=task, episode_s=cfg.episode_s, **extra)
+    env = _env(controller, calibration, params, drive, task=task, episode_s=cfg.episode_s, **extra)
     try:
         return [run_episode(env, controller, cfg.seed_base + offset + k) for k in range(cfg.episodes)]
     finally:
@@ -279,7 +290,11 @@ def felt_force_by_speed(
 
 
 def drift_section(
-    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+    controller: Controller,
+    cfg: BenchConfig,
+    calibration: str | None = None,
+    params: DeltaParams | None = None,
+    drive: DriveParams | None = None,
 ) -> dict:
     """The released handle's drift from rest at ``drift_points``."""
     tp = _task_params(params)
@@ -287,6 +302,7 @@ def drift_section(
         controller,
         calibration,
         params,
+        drive,
         task=FixedPointTask(WORKSPACE_CENTRE_M, **tp),
         operator=False,
         episode_s=DRIFT_EPISODE_S,
@@ -306,12 +322,12 @@ def wall_section(
     calibration: str | None = None,
     params: DeltaParams | None = None,
     name: str = "",
+    drive: DriveParams | None = None,
 ) -> dict:
     """RMS of the force error in contact with a wall: the floor (``name=""``) or one of EXTRA_WALLS."""
     kwargs, offset = EXTRA_WALLS[name] if name else FLOOR_WALL
-    env = _env(
-        controller, calibration, params, task=WallTask(**kwargs, **_task_params(params)), episode_s=cfg.episode_s
-    )
+    task = WallTask(**kwargs, **_task_params(params))
+    env = _env(controller, calibration, params, drive, task=task, episode_s=cfg.episode_s)
     sq, steps = [], []
     for k in range(cfg.wall_episodes):
         r = run_episode(env, controller, cfg.seed_base + offset + k)
@@ -325,13 +341,17 @@ def wall_section(
 
 
 def letgo_section(
-    controller: Controller, cfg: BenchConfig, calibration: str | None = None, params: DeltaParams | None = None
+    controller: Controller,
+    cfg: BenchConfig,
+    calibration: str | None = None,
+    params: DeltaParams | None = None,
+    drive: DriveParams | None = None,
 ) -> dict:
     """Mean handle speed (mm/s) from LETGO_SETTLE_S to LETGO_SETTLE_S + 1 s after the operator lets go
     mid-reach: a transparent device leaves a released handle where it comes to rest."""
     tp = _task_params(params)
     task = MixTask(weights={"free": 1.0}, let_go_probability=1.0, let_go_s=(1.0, 2.0), arm_ranges=None, **tp)
-    env = _env(controller, calibration, params, task=task, episode_s=LETGO_EPISODE_S)
+    env = _env(controller, calibration, params, drive, task=task, episode_s=LETGO_EPISODE_S)
     speeds = []
     for k in range(cfg.letgo_count):
         r = run_episode(env, controller, cfg.seed_base + LETGO_SEED_OFFSET + k)

@@ -48,6 +48,7 @@ class Controller(Protocol):
 #: The env options that belong to the device controller (and so travel with a trained policy).
 CONTROLLER_ENV_KEYS = (
     "observer",
+    "observer_friction_scale",
     "force_sensor_model",
     "contact_gate",
     "soft_boundary",

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -94,6 +95,10 @@ class DeltaHapticEnv(gym.Env):
         observer: run the virtual force sensor (``firmware.observer.ForceObserver``: encoders, commands,
             M(alpha), the compensator's gravity model, the identified friction) in the servo loop and
             add its estimate of the hand force to the observation.
+        observer_friction_scale: the share of the identified friction the virtual force sensor's model
+            assumes (1: all of it). A model with more friction than the device has reads the excess as a
+            hand pushing along the motion, which observer feedback follows: under 1 is a margin for a
+            device whose friction falls.
         operator: False releases the handle (no hand force): for drift measurements. A task's episode
             may also let go mid-episode (``Episode.release_s``) and bring its own operator
             (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
@@ -149,6 +154,7 @@ class DeltaHapticEnv(gym.Env):
         force_sensor: bool = False,
         force_sensor_model: str | dict | ForceSensorModel | None = None,
         observer: bool = False,
+        observer_friction_scale: float = 1.0,
         operator: bool = True,
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
@@ -205,6 +211,7 @@ class DeltaHapticEnv(gym.Env):
         self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost, release_speed_scale_mps)
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
+        friction_scale = check_number(observer_friction_scale, "observer_friction_scale", 0.0, 2.0)
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
         oscillation = as_oscillation_gate(oscillation_gate)
@@ -242,7 +249,7 @@ class DeltaHapticEnv(gym.Env):
         self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
         try:
-            observer_obj = _force_observer(self.sim, compensator_obj) if self.observer else None
+            observer_obj = _force_observer(self.sim, compensator_obj, friction_scale) if self.observer else None
             self.servo = ServoLoop(
                 self.sim,
                 compensator_obj,
@@ -465,14 +472,21 @@ def _render_size(size: object) -> tuple[int, int]:
     return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
 
 
-def _force_observer(sim: DeltaSim, gravity) -> ForceObserver:
+def _force_observer(sim: DeltaSim, gravity, friction_scale: float = 1.0) -> ForceObserver:
     """The virtual force sensor of what this device's controller knows: its gravity model, the shipped
-    identified friction, M(alpha) from its geometry, its drive's rotor, limit and encoders."""
-    d = sim.drive
+    identified friction (its Coulomb and viscous parts times ``friction_scale``), M(alpha) from its
+    geometry, its drive's rotor, limit and encoders."""
+    d, friction = sim.drive, load_dynamics()
+    if friction_scale != 1.0:
+        friction = replace(
+            friction,
+            coulomb_nm=friction_scale * friction.coulomb_nm,
+            viscous_nms=friction_scale * friction.viscous_nms,
+        )
     return ForceObserver(
         sim.params,
         gravity,
-        load_dynamics(),
+        friction,
         d.reflected_inertia_kgm2,
         d.joint_torque_limit_nm,
         d.joint_resolution_rad,
