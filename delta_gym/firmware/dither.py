@@ -21,7 +21,9 @@ from delta_gym.model.config import as_option
 
 @dataclass(frozen=True)
 class Dither:
-    """The dither's amplitude per joint (N m) and frequency (Hz)."""
+    """The dither's amplitude per joint (N m) and frequency (Hz). The defaults are the one setting of a
+    grid (0.015-0.06 N m, 25-200 Hz) that lightened slow reaches on training seeds (docs, "Dither
+    against static friction"); above 60 Hz the drive's inertia filters it out."""
 
     amplitude_nm: float = 0.03
     frequency_hz: float = 40.0
