@@ -12,6 +12,13 @@ def _module():
     return training_script("diagnose")
 
 
+def _slow(capsys, *argv: str) -> float:
+    """What the exact statics feel on one slow reach, with more options."""
+    assert _module().main(["exact", "--sections", "slow", "--episodes", "1", *argv]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    return json.loads(line[line.index("{") : line.index("}") + 1])["slow"]
+
+
 def test_diagnose_a_baseline_on_training_seeds(capsys):
     from delta_gym.bench.config import BENCH_SEED_BASE
 
@@ -42,26 +49,15 @@ def test_diagnose_with_another_operator(capsys):
 
 def test_diagnose_a_baseline_with_more_device_options(capsys):
     """``--gated`` reaches a baseline too: dither changes what the exact statics feel on slow reaches."""
-    mod = _module()
-    felt = {}
-    for gated in ([], ["--gated", "{dither: {amplitude_nm: 0.04}}"]):
-        assert mod.main(["exact", "--sections", "slow", "--episodes", "1", *gated]) == 0
-        line = capsys.readouterr().out.strip().splitlines()[-1]
-        felt[bool(gated)] = json.loads(line[line.index("{") : line.index("}") + 1])["slow"]
-    assert felt[True] != felt[False] and felt[True] > 0
+    dithered = _slow(capsys, "--gated", "{dither: {amplitude_nm: 0.04}}")
+    assert dithered != _slow(capsys) and dithered > 0
 
 
 def test_diagnose_on_another_drive(capsys):
     """``--drive`` puts every section on another drive: less friction, a lighter slow reach."""
-    mod = _module()
-    felt = {}
-    for drive in ([], ["--drive", "{motor_coulomb_nm: 0.002, bearing_coulomb_nm: 0.0025}"]):
-        assert mod.main(["exact", "--sections", "slow", "--episodes", "1", *drive]) == 0
-        line = capsys.readouterr().out.strip().splitlines()[-1]
-        felt[bool(drive)] = json.loads(line[line.index("{") : line.index("}") + 1])["slow"]
-    assert 0 < felt[True] < felt[False]
+    assert 0 < _slow(capsys, "--drive", "{motor_coulomb_nm: 0.002, bearing_coulomb_nm: 0.0025}") < _slow(capsys)
     with pytest.raises(DeltaInputError, match="motor_coulomb_nm"):
-        mod.main(["exact", "--sections", "slow", "--drive", "{motor_coulomb_nm: -1}"])
+        _module().main(["exact", "--sections", "slow", "--drive", "{motor_coulomb_nm: -1}"])
 
 
 def test_felt_force_by_speed_splits_the_error():
