@@ -26,12 +26,11 @@ from delta_gym.device.drive import DriveParams
 from delta_gym.errors import DeltaInputError, check_int, check_number
 from delta_gym.firmware.gate import as_gate, as_hand_gate
 from delta_gym.firmware.link import LinkDevice, LinkLost
-from delta_gym.firmware.observer import ForceObserver
+from delta_gym.firmware.observer import identified_observer
 from delta_gym.firmware.pacing import run_paced
 from delta_gym.firmware.protocol import DeviceProtocol
 from delta_gym.firmware.safety import as_boundary
 from delta_gym.firmware.servo import ServoLoop
-from delta_gym.model.dynamics import load_dynamics
 from delta_gym.model.params import DEFAULT_PARAMS
 from delta_gym.model.statics import make_compensator
 from delta_gym.progress import ProgressHook, report
@@ -47,10 +46,9 @@ def fitted_law_servo(device: DeviceProtocol) -> ServoLoop:
     drive = DriveParams()
     params = device.params
     comp = make_compensator(kw["compensator"], params)
-    observer = ForceObserver(
+    observer = identified_observer(
         params,
         comp,
-        load_dynamics(),
         drive.reflected_inertia_kgm2,
         drive.joint_torque_limit_nm,
         drive.joint_resolution_rad,

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -54,11 +53,10 @@ from delta_gym.firmware.dither import Dither, as_dither
 from delta_gym.firmware.dynamics_law import make_residual_law
 from delta_gym.firmware.force_feedback import check_action_mode, law_gain_scales
 from delta_gym.firmware.gate import ContactGate, HandGate, OscillationGate, as_gate, as_hand_gate, as_oscillation_gate
-from delta_gym.firmware.observer import ForceObserver
+from delta_gym.firmware.observer import identified_observer
 from delta_gym.firmware.safety import SoftBoundary, as_boundary
 from delta_gym.firmware.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.model.config import as_config, as_kwargs
-from delta_gym.model.dynamics import load_dynamics
 from delta_gym.model.kinematics import inverse_kinematics
 from delta_gym.model.params import DEFAULT_PARAMS, DeltaParams
 from delta_gym.model.statics import make_compensator
@@ -249,7 +247,20 @@ class DeltaHapticEnv(gym.Env):
         self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
         try:
-            observer_obj = _force_observer(self.sim, compensator_obj, friction_scale) if self.observer else None
+            d = self.sim.drive
+            observer_obj = (
+                identified_observer(
+                    params,
+                    compensator_obj,
+                    d.reflected_inertia_kgm2,
+                    d.joint_torque_limit_nm,
+                    d.joint_resolution_rad,
+                    self.sim.dt_s,
+                    friction_scale,
+                )
+                if self.observer
+                else None
+            )
             self.servo = ServoLoop(
                 self.sim,
                 compensator_obj,
@@ -470,28 +481,6 @@ def _render_size(size: object) -> tuple[int, int]:
     except (TypeError, ValueError):
         raise DeltaInputError(f"render_size must be a pair (width, height) of pixels, got {size!r}") from None
     return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
-
-
-def _force_observer(sim: DeltaSim, gravity, friction_scale: float = 1.0) -> ForceObserver:
-    """The virtual force sensor of what this device's controller knows: its gravity model, the shipped
-    identified friction (its Coulomb and viscous parts times ``friction_scale``), M(alpha) from its
-    geometry, its drive's rotor, limit and encoders."""
-    d, friction = sim.drive, load_dynamics()
-    if friction_scale != 1.0:
-        friction = replace(
-            friction,
-            coulomb_nm=friction_scale * friction.coulomb_nm,
-            viscous_nms=friction_scale * friction.viscous_nms,
-        )
-    return ForceObserver(
-        sim.params,
-        gravity,
-        friction,
-        d.reflected_inertia_kgm2,
-        d.joint_torque_limit_nm,
-        d.joint_resolution_rad,
-        sim.dt_s,
-    )
 
 
 def _display_available() -> bool:

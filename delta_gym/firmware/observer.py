@@ -20,10 +20,11 @@ default, 100 Hz at 1 kHz); the filter and its output run every tick on the cache
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
-from delta_gym.model.dynamics import LumpedDynamics, mass_matrix
+from delta_gym.model.dynamics import LumpedDynamics, load_dynamics, mass_matrix
 from delta_gym.model.kinematics import jacobian_inv_t_product_floats, make_fk_floats
 from delta_gym.model.params import DeltaParams
 from delta_gym.model.statics import GravityCompensator
@@ -174,3 +175,26 @@ def _rows(m: np.ndarray) -> tuple[tuple[float, ...], ...]:
 
 def _matvec(m, v) -> tuple[float, float, float]:
     return tuple(row[0] * v[0] + row[1] * v[1] + row[2] * v[2] for row in m)
+
+
+def identified_observer(
+    params: DeltaParams,
+    gravity: GravityCompensator,
+    rotor_inertia_kgm2: float,
+    torque_limit_nm: float,
+    resolution_rad: float,
+    dt_s: float,
+    friction_scale: float = 1.0,
+) -> ForceObserver:
+    """The virtual force sensor of what a device's controller knows: its gravity model, the shipped
+    identified friction (``model.dynamics.load_dynamics``; its Coulomb and viscous parts times
+    ``friction_scale``, a margin for a device with less friction than identified), M(alpha) from its
+    geometry, and its drive's rotor, torque limit and encoder resolution."""
+    friction = load_dynamics()
+    if friction_scale != 1.0:
+        friction = replace(
+            friction,
+            coulomb_nm=friction_scale * friction.coulomb_nm,
+            viscous_nms=friction_scale * friction.viscous_nms,
+        )
+    return ForceObserver(params, gravity, friction, rotor_inertia_kgm2, torque_limit_nm, resolution_rad, dt_s)
