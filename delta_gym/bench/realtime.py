@@ -46,14 +46,7 @@ def fitted_law_servo(device: DeviceProtocol) -> ServoLoop:
     drive = DriveParams()
     params = device.params
     comp = make_compensator(kw["compensator"], params)
-    observer = identified_observer(
-        params,
-        comp,
-        drive.reflected_inertia_kgm2,
-        drive.joint_torque_limit_nm,
-        drive.joint_resolution_rad,
-        device.dt_s,
-    )
+    observer = identified_observer(params, comp, drive, device.dt_s)
     return ServoLoop(
         device,
         comp,

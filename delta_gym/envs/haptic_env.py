@@ -247,20 +247,10 @@ class DeltaHapticEnv(gym.Env):
         self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
         try:
-            d = self.sim.drive
-            observer_obj = (
-                identified_observer(
-                    params,
-                    compensator_obj,
-                    d.reflected_inertia_kgm2,
-                    d.joint_torque_limit_nm,
-                    d.joint_resolution_rad,
-                    self.sim.dt_s,
-                    friction_scale,
-                )
-                if self.observer
-                else None
-            )
+            sim = self.sim
+            observer_obj = None
+            if self.observer:
+                observer_obj = identified_observer(params, compensator_obj, sim.drive, sim.dt_s, friction_scale)
             self.servo = ServoLoop(
                 self.sim,
                 compensator_obj,

@@ -178,18 +178,13 @@ def _matvec(m, v) -> tuple[float, float, float]:
 
 
 def identified_observer(
-    params: DeltaParams,
-    gravity: GravityCompensator,
-    rotor_inertia_kgm2: float,
-    torque_limit_nm: float,
-    resolution_rad: float,
-    dt_s: float,
-    friction_scale: float = 1.0,
+    params: DeltaParams, gravity: GravityCompensator, drive, dt_s: float, friction_scale: float = 1.0
 ) -> ForceObserver:
     """The virtual force sensor of what a device's controller knows: its gravity model, the shipped
     identified friction (``model.dynamics.load_dynamics``; its Coulomb and viscous parts times
     ``friction_scale``, a margin for a device with less friction than identified), M(alpha) from its
-    geometry, and its drive's rotor, torque limit and encoder resolution."""
+    geometry, and its drive's datasheet (``drive``: ``reflected_inertia_kgm2``, ``joint_torque_limit_nm``
+    and ``joint_resolution_rad``, as a ``DriveParams`` has them)."""
     friction = load_dynamics()
     if friction_scale != 1.0:
         friction = replace(
@@ -197,4 +192,12 @@ def identified_observer(
             coulomb_nm=friction_scale * friction.coulomb_nm,
             viscous_nms=friction_scale * friction.viscous_nms,
         )
-    return ForceObserver(params, gravity, friction, rotor_inertia_kgm2, torque_limit_nm, resolution_rad, dt_s)
+    return ForceObserver(
+        params,
+        gravity,
+        friction,
+        drive.reflected_inertia_kgm2,
+        drive.joint_torque_limit_nm,
+        drive.joint_resolution_rad,
+        dt_s,
+    )

@@ -242,7 +242,6 @@ class ServoLoop:
         self._osc_w = 1.0
         self.dither = dither
         self._dither = None if dither is None else DitherSource(dither)
-        self._dither_gated = dither is not None and dither.gated
         self._dth = _ZERO3
         self._reset_time_s = 0.0
         self._bound = (None, None, None)
@@ -360,7 +359,7 @@ class ServoLoop:
             r = (g * r[0], g * r[1], g * r[2])
         d = self._dth
         if d is not _ZERO3:
-            k = self._hand_w * g if self._dither_gated else 1.0
+            k = self._hand_w * g if self.dither.gated else 1.0
             r = (r[0] + k * d[0], r[1] + k * d[1], r[2] + k * d[2])
         b = self._bound
         if b[0] is not None or b[1] is not None or b[2] is not None:
