@@ -569,6 +569,52 @@ def test_randomized_dynamics():
         env.close()
 
 
+def test_randomize_some_ranges_only():
+    ranges = {"bearing_coulomb_nm": [0.7, 0.8], "motor_coulomb_nm": (0.6, 0.65)}
+    env = _make("DeltaHaptic-v0", randomize=ranges)
+    nominal_env = _make("DeltaHaptic-v0")
+    try:
+        base = env.unwrapped
+        nominal = base.nominal_drive
+        q = np.array([0.3, 0.4, 0.5])
+        nominal_env.reset(seed=0)
+        seen = []
+        for seed in (0, 1, 0):
+            _, info = env.reset(seed=seed)
+            dyn = info["dynamics"]
+            assert list(dyn) == ["motor_coulomb_nm", "bearing_coulomb_nm"]  # RANDOMIZATION's order
+            assert 0.6 <= dyn["motor_coulomb_nm"] <= 0.65 and 0.7 <= dyn["bearing_coulomb_nm"] <= 0.8
+            drive = base.sim.drive
+            assert drive.motor_coulomb_nm == nominal.motor_coulomb_nm * dyn["motor_coulomb_nm"]
+            assert (
+                drive.replace(motor_coulomb_nm=nominal.motor_coulomb_nm, bearing_coulomb_nm=nominal.bearing_coulomb_nm)
+                == nominal
+            )
+            # the masses stay nominal: the gravity the device feels is the nominal device's
+            assert np.array_equal(base.sim.gravity_torque_truth(q), nominal_env.unwrapped.sim.gravity_torque_truth(q))
+            seen.append(dyn)
+        assert seen[0] == seen[2] != seen[1]
+    finally:
+        env.close()
+        nominal_env.close()
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        "yes",
+        1,
+        {"friction": (0.5, 1.0)},
+        {"motor_coulomb_nm": (1.0, 0.7)},
+        {"motor_coulomb_nm": (0.0, 1.0)},
+        {"motor_coulomb_nm": 0.7},
+    ],
+)
+def test_randomize_refuses_bad_ranges(bad):
+    with pytest.raises(DeltaInputError, match="randomize"):
+        DeltaHapticEnv(randomize=bad)
+
+
 def test_nominal_env_has_no_dynamics_draws():
     env = _make("DeltaHaptic-v0")
     try:

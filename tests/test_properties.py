@@ -226,7 +226,10 @@ env_values = {
     "max_step_cost": mostly(st.floats(0.01, 20.0), scalars),
     "velocity_cutoff_hz": mostly(st.floats(1.0, 200.0), scalars),
     "accel_cutoff_hz": mostly(st.floats(1.0, 200.0), scalars),
-    "randomize": mostly(st.booleans(), st.sampled_from(["yes", 0])),
+    "randomize": mostly(
+        st.booleans() | st.just({"motor_coulomb_nm": (0.7, 1.0)}),
+        st.sampled_from(["yes", 0, {"friction": (0.5, 1.0)}, {"motor_coulomb_nm": (1.0, 0.7)}]),
+    ),
     "force_sensor": mostly(st.booleans(), st.sampled_from([None, 1])),
     "render_size": mostly(st.tuples(st.integers(1, 64), st.integers(1, 64)), st.sampled_from([(0, 10), "big"])),
 }

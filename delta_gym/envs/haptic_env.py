@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -33,7 +34,7 @@ from delta_gym.device.drive import DriveParams
 from delta_gym.device.force_sensor import ForceSensor, ForceSensorModel, as_force_sensor_model
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.observation import ObservationLayout
-from delta_gym.envs.randomization import randomize_dynamics
+from delta_gym.envs.randomization import as_randomization, randomize_dynamics
 from delta_gym.envs.rendering import EpisodeRenderer
 from delta_gym.envs.reward import Reward, workspace_failure
 from delta_gym.errors import (
@@ -85,7 +86,8 @@ class DeltaHapticEnv(gym.Env):
         residual_limit_nm: torque of a full-scale action (N m at each disk).
         force_scale_n, action_penalty, failure_penalty, max_step_cost, release_speed_scale_mps: the
             reward (``reward.Reward``).
-        randomize: draw masses, friction and drive parameters per episode (``RANDOMIZATION``).
+        randomize: draw masses, friction and drive parameters per episode: True for every range of
+            ``RANDOMIZATION``, or a dict of some of its ranges (``randomization.as_randomization``).
         force_sensor: add the measured hand force to the observation.
         force_sensor_model: what that sensor reads of the true force (``device.force_sensor``): None or
             "exact" (the true force), "nano17" (an ATI Nano17's noise, offset, bandwidth and resolution),
@@ -148,7 +150,7 @@ class DeltaHapticEnv(gym.Env):
         failure_penalty: float = 100.0,
         max_step_cost: float = 10.0,
         release_speed_scale_mps: float = 0.02,
-        randomize: bool = False,
+        randomize: bool | Mapping[str, tuple[float, float]] = False,
         force_sensor: bool = False,
         force_sensor_model: str | dict | ForceSensorModel | None = None,
         observer: bool = False,
@@ -189,7 +191,6 @@ class DeltaHapticEnv(gym.Env):
             gym.logger.warn("render_mode='human' needs a display (DISPLAY is unset): running without a window")
             gui = False
         flags = (
-            ("randomize", randomize),
             ("force_sensor", force_sensor),
             ("operator", operator),
             ("observer", observer),
@@ -209,6 +210,7 @@ class DeltaHapticEnv(gym.Env):
         self.reward = Reward(force_scale_n, action_penalty, failure_penalty, max_step_cost, release_speed_scale_mps)
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
+        self.randomization = as_randomization(randomize)
         friction_scale = check_number(observer_friction_scale, "observer_friction_scale", 0.0, 2.0)
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
@@ -237,7 +239,7 @@ class DeltaHapticEnv(gym.Env):
         self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
         self.n_substeps = int(round(ratio))
         self.dt_s = 1.0 / physics_hz
-        self.randomize = bool(randomize)
+        self.randomize = self.randomization is not None
         self.force_sensor = bool(force_sensor)
         self.sensor = ForceSensor(as_force_sensor_model(force_sensor_model), 1.0 / physics_hz)
         self.observer = bool(observer)
@@ -315,7 +317,7 @@ class DeltaHapticEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         if self.randomize:
-            self._dynamics = randomize_dynamics(self.sim, self.nominal_drive, rng)
+            self._dynamics = randomize_dynamics(self.sim, self.nominal_drive, rng, self.randomization)
         episode = self.task.sample(rng, self.episode_s)
         self._episode = episode
         self._world_active = isinstance(episode.world, VirtualWall)
