@@ -242,6 +242,7 @@ def test_recipe_on_the_command_line(capsys):
         "sensorless-robust",
         "sensorless-feedback",
         "sensorless-feedback-robust",
+        "sensorless-feedback-friction",
         "sensorless-gain",
         "forcesensor-asymmetric",
         "forcesensor-feedback",

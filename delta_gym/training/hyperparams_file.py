@@ -33,6 +33,7 @@ RECIPES = {
     "forcesensor-feedback": ("sac", "sac_forcesensor_feedback"),
     "sensorless-feedback": ("sac", "sac_sensorless_feedback"),
     "sensorless-feedback-robust": ("sac", "sac_sensorless_feedback_robust"),
+    "sensorless-feedback-friction": ("sac", "sac_sensorless_feedback_friction"),
     "sensorless-gain": ("sac", "sac_sensorless_gain"),
 }
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
