@@ -276,8 +276,9 @@ class _ScanUnit:
     cfg: ZWidthConfig
 
 
-def _scan_controllers() -> list[Controller]:
-    """The benchmark's controllers for the Z-width diagnostics, built once per process."""
+def cached_controllers() -> list[Controller]:
+    """The benchmark's controllers (``default_controllers``), built once per process: for the diagnostics
+    that pick them by name (the Z-width scans, the let-go by friction)."""
     key = ("scan", False)
     if key not in _WORKER_CONTROLLERS:
         _WORKER_CONTROLLERS[key] = default_controllers()
@@ -285,11 +286,11 @@ def _scan_controllers() -> list[Controller]:
 
 
 def _named_controller(name: str) -> Controller:
-    return next(c for c in _scan_controllers() if c.name == name)
+    return next(c for c in cached_controllers() if c.name == name)
 
 
 def _check_controller_names(controllers: list[str]) -> None:
-    known = [c.name for c in _scan_controllers()]
+    known = [c.name for c in cached_controllers()]
     missing = [n for n in controllers if n not in known]
     if missing:
         raise DeltaInputError(f"unknown controllers {missing}; the benchmark's are {sorted(known)}")

@@ -1,13 +1,14 @@
 """``delta-gym`` command line: one small function per subcommand, one module per group of them.
 
 The groups: ``model`` (workspace, paper, bench-model, urdf), ``device`` (validate, bench-sim,
-calibrate, identify), ``bench`` (bench, zwidth-scan, zwidth-depths, bench-env, soak), ``train`` (train,
-hyperparams, sweep, fit-law), ``distill``, ``record`` (curves, record) and ``firmware`` (bench-firmware,
-realtime); ``args`` checks arguments and ``common`` holds what the commands share. To add a
-subcommand, write ``def cmd_name(args) -> int`` in its group (import heavy modules inside it, so
-that ``delta-gym --help`` stays fast), and a ``def add_name(subparsers)`` that builds its parser and
-calls ``set_defaults(func=cmd_name)``; then list the adder in ``SUBCOMMANDS``. Commands compute
-through the lower layers and print, plot and write through ``delta_gym.report``.
+calibrate, identify), ``bench`` (bench, zwidth-scan, zwidth-depths, bench-env, soak), ``friction``
+(letgo-friction), ``train`` (train, hyperparams, sweep, fit-law), ``distill``, ``record`` (curves,
+record) and ``firmware`` (bench-firmware, realtime); ``args`` checks arguments and ``common`` holds
+what the commands share. To add a subcommand, write ``def cmd_name(args) -> int`` in its group
+(import heavy modules inside it, so that ``delta-gym --help`` stays fast), and a ``def
+add_name(subparsers)`` that builds its parser and calls ``set_defaults(func=cmd_name)``; then list
+the adder in ``SUBCOMMANDS``. Commands compute through the lower layers and print, plot and write
+through ``delta_gym.report``.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from delta_gym.cli.device import add_bench_sim, add_calibrate, add_identify, add
 from delta_gym.cli.distill import add_distill
 from delta_gym.cli.export import add_export
 from delta_gym.cli.firmware import add_bench_firmware, add_realtime
+from delta_gym.cli.friction import add_letgo_friction
 from delta_gym.cli.model import add_bench_model, add_paper, add_urdf, add_workspace
 from delta_gym.cli.record import add_curves, add_record
 from delta_gym.cli.train import add_fit_law, add_hyperparams, add_sweep, add_train
@@ -48,6 +50,7 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_bench_compare,
     add_zwidth_scan,
     add_zwidth_depths,
+    add_letgo_friction,
     add_export,
     add_curves,
     add_train,

@@ -1,0 +1,57 @@
+"""The let-go guard by the device's friction: a released handle under observer feedback alone runs
+on a device with half the friction its model holds, and stays put on the nominal device."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from delta_gym.bench.config import BenchConfig
+from delta_gym.bench.friction import letgo_by_friction, resolve_controller, scaled_coulomb
+from delta_gym.device.drive import DriveParams
+from delta_gym.errors import DeltaInputError
+
+LAW = "calibrated+observer feedback (1 kHz, gain 2)"
+
+
+def test_scaled_coulomb_scales_only_the_coulomb_friction():
+    nominal = DriveParams()
+    half = scaled_coulomb(nominal, 0.5)
+    assert half.motor_coulomb_nm == 0.5 * nominal.motor_coulomb_nm
+    assert half.bearing_coulomb_nm == 0.5 * nominal.bearing_coulomb_nm
+    assert (
+        half.replace(motor_coulomb_nm=nominal.motor_coulomb_nm, bearing_coulomb_nm=nominal.bearing_coulomb_nm)
+        == nominal
+    )
+    with pytest.raises(DeltaInputError, match="friction scale"):
+        scaled_coulomb(nominal, 0.0)
+
+
+def test_observer_feedback_lets_a_released_handle_run_with_half_the_friction():
+    got = letgo_by_friction([LAW], [0.5, 1.0], BenchConfig(letgo_episodes=2))
+    half, nominal = got[LAW][0.5], got[LAW][1.0]
+    assert nominal["letgo_mmps"] < 1.0 < half["letgo_mmps"]
+    assert half["ci95"][0] <= half["letgo_mmps"] <= half["ci95"][1]
+
+
+def test_bad_controllers_and_scales_are_refused(tmp_path):
+    with pytest.raises(DeltaInputError, match="neither a benchmark controller"):
+        resolve_controller(str(tmp_path / "no-such.zip"))
+    for controllers, scales in (([], [1.0]), ([LAW], []), ([LAW], [-0.5])):
+        with pytest.raises(DeltaInputError):
+            letgo_by_friction(controllers, scales)
+
+
+def test_letgo_friction_cli_writes_its_table_figure_and_json(tmp_path, capsys):
+    from delta_gym.cli import main
+
+    args = ["letgo-friction", "--controllers", LAW, "--scales", "1.0", "--episodes", "1", "--no-progress"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    assert "Coulomb friction" in " ".join(capsys.readouterr().out.split())
+    data = json.loads((tmp_path / "letgo_friction.json").read_text())
+    got = data["controllers"][LAW]["1"]
+    assert data["episodes"] == 1 and 0.0 <= got["letgo_mmps"] < 1.0
+    assert (tmp_path / "letgo_friction.png").stat().st_size > 0
+    assert main(["letgo-friction", "--controllers", "no-such", "--out", str(tmp_path)]) == 2
+    assert "neither a benchmark controller" in capsys.readouterr().err
