@@ -608,6 +608,12 @@ def test_randomize_some_ranges_only():
         {"motor_coulomb_nm": (1.0, 0.7)},
         {"motor_coulomb_nm": (0.0, 1.0)},
         {"motor_coulomb_nm": 0.7},
+        {},
+        {"motor_coulomb_nm": "12"},
+        {"motor_coulomb_nm": (True, True)},
+        {"motor_coulomb_nm": ("0.7", "1")},
+        {"motor_coulomb_nm": (0.7, 1.0, 1.2)},
+        {"rotor_inertia_kgm2": (0.5, 1e9)},
     ],
 )
 def test_randomize_refuses_bad_ranges(bad):

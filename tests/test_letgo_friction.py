@@ -4,15 +4,24 @@ on a device with half the friction its model holds, and stays put on the nominal
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 
-from delta_gym.bench.config import BenchConfig
-from delta_gym.bench.friction import letgo_by_friction, resolve_controller, scaled_coulomb
+from delta_gym.bench.config import DIAGNOSE_SEED_BASE, BenchConfig
+from delta_gym.bench.friction import letgo_by_friction, resolve_controller, scaled_coulomb, sensorless_controllers
 from delta_gym.device.drive import DriveParams
 from delta_gym.errors import DeltaInputError
 
 LAW = "calibrated+observer feedback (1 kHz, gain 2)"
+
+
+def _strict_json(text: str) -> dict:
+    def refuse(name: str):
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=refuse)
 
 
 def test_scaled_coulomb_scales_only_the_coulomb_friction():
@@ -20,25 +29,32 @@ def test_scaled_coulomb_scales_only_the_coulomb_friction():
     half = scaled_coulomb(nominal, 0.5)
     assert half.motor_coulomb_nm == 0.5 * nominal.motor_coulomb_nm
     assert half.bearing_coulomb_nm == 0.5 * nominal.bearing_coulomb_nm
-    assert (
-        half.replace(motor_coulomb_nm=nominal.motor_coulomb_nm, bearing_coulomb_nm=nominal.bearing_coulomb_nm)
-        == nominal
-    )
+    restored = half.replace(motor_coulomb_nm=nominal.motor_coulomb_nm, bearing_coulomb_nm=nominal.bearing_coulomb_nm)
+    assert restored == nominal
     with pytest.raises(DeltaInputError, match="friction scale"):
         scaled_coulomb(nominal, 0.0)
 
 
 def test_observer_feedback_lets_a_released_handle_run_with_half_the_friction():
-    got = letgo_by_friction([LAW], [0.5, 1.0], BenchConfig(letgo_episodes=2))
+    got = letgo_by_friction([LAW, LAW], [1.0, 0.5, 1.0], BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=2))
+    assert list(got) == [LAW] and list(got[LAW]) == [0.5, 1.0]  # repeats run once, scales in order
     half, nominal = got[LAW][0.5], got[LAW][1.0]
+    assert not half["failed"] and not nominal["failed"]
     assert nominal["letgo_mmps"] < 1.0 < half["letgo_mmps"]
     assert half["ci95"][0] <= half["letgo_mmps"] <= half["ci95"][1]
+
+
+def test_the_default_controllers_are_the_benchmarks_sensorless_ones():
+    names = sensorless_controllers()
+    assert LAW in names and "analytic+fitted law (1 kHz, observer)" in names
+    assert not any("force sensor" in n or "force feedback (1 kHz, gain 4)" in n for n in names)
+    assert all(resolve_controller(n).name == n for n in names)
 
 
 def test_bad_controllers_and_scales_are_refused(tmp_path):
     with pytest.raises(DeltaInputError, match="neither a benchmark controller"):
         resolve_controller(str(tmp_path / "no-such.zip"))
-    for controllers, scales in (([], [1.0]), ([LAW], []), ([LAW], [-0.5])):
+    for controllers, scales in (([], [1.0]), ([LAW], []), ([LAW], [-0.5]), ([LAW], [True])):
         with pytest.raises(DeltaInputError):
             letgo_by_friction(controllers, scales)
 
@@ -49,9 +65,16 @@ def test_letgo_friction_cli_writes_its_table_figure_and_json(tmp_path, capsys):
     args = ["letgo-friction", "--controllers", LAW, "--scales", "1.0", "--episodes", "1", "--no-progress"]
     assert main([*args, "--out", str(tmp_path)]) == 0
     assert "Coulomb friction" in " ".join(capsys.readouterr().out.split())
-    data = json.loads((tmp_path / "letgo_friction.json").read_text())
+    data = _strict_json((tmp_path / "letgo_friction.json").read_text())
     got = data["controllers"][LAW]["1"]
-    assert data["episodes"] == 1 and 0.0 <= got["letgo_mmps"] < 1.0
+    assert data["episodes"] == 1 and data["seed_base"] == DIAGNOSE_SEED_BASE
+    assert not got["failed"] and 0.0 <= got["letgo_mmps"] < 1.0
     assert (tmp_path / "letgo_friction.png").stat().st_size > 0
     assert main(["letgo-friction", "--controllers", "no-such", "--out", str(tmp_path)]) == 2
     assert "neither a benchmark controller" in capsys.readouterr().err
+
+
+def test_building_the_cli_parser_loads_no_simulator():
+    code = "import sys; from delta_gym.cli import build_parser; build_parser(); print('pybullet' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

@@ -29,8 +29,8 @@ import json
 import time
 from pathlib import Path
 
-#: Training seeds of the diagnosis (the benchmark's held-out seeds start at 1,000,000).
-DIAGNOSE_SEED_BASE = 50_000
+from delta_gym.bench.config import DIAGNOSE_SEED_BASE  # training seeds, never the held-out ones
+
 BASELINES = {
     "fitted": "analytic+fitted law",
     "exact": "exact-statics",

@@ -279,7 +279,7 @@ class _ScanUnit:
 def cached_controllers() -> list[Controller]:
     """The benchmark's controllers (``default_controllers``), built once per process: for the diagnostics
     that pick them by name (the Z-width scans, the let-go by friction)."""
-    key = ("scan", False)
+    key = ("by name", False)
     if key not in _WORKER_CONTROLLERS:
         _WORKER_CONTROLLERS[key] = default_controllers()
     return _WORKER_CONTROLLERS[key]

@@ -8,6 +8,13 @@ from delta_gym.bench.zwidth import ZWidthConfig
 
 #: Held-out seeds start here; training uses seeds below 100,000.
 BENCH_SEED_BASE = 1_000_000
+#: Training seeds of the diagnostics (``training/diagnose.py``, ``delta-gym letgo-friction``): choices
+#: made on what they print do not tune on the benchmark's held-out seeds.
+DIAGNOSE_SEED_BASE = 50_000
+#: The device's Coulomb friction over the nominal one, swept by ``delta-gym letgo-friction``.
+FRICTION_SCALES = (0.5, 0.6, 0.7, 0.75, 0.85, 1.0, 1.15)
+#: Let-go episodes per controller and friction in that sweep.
+FRICTION_LETGO_EPISODES = 8
 
 
 @dataclass

@@ -62,7 +62,7 @@ def write_json(data: dict, json_path: str | None, console) -> None:
 
 def add_trust(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--trust", action="store_true", help="the --policy file is trusted: no warning that loading it can run code"
+        "--trust", action="store_true", help="the policy files given are trusted: no warning that loading can run code"
     )
 
 
@@ -75,11 +75,11 @@ def trusted_policy_folders() -> list[Path]:
     return [package.resolve(), (Path.cwd() / "runs").resolve(), (Path.cwd() / "logs").resolve()]
 
 
-def warn_untrusted_policy(args: argparse.Namespace) -> bool:
-    """One line on stderr when ``--policy`` is a file outside the trusted folders and ``--trust`` was
-    not given: a stable-baselines3 zip and a VecNormalize pickle can run code when loaded. Returns
-    whether it warned."""
-    policy = getattr(args, "policy", None)
+def warn_untrusted_policy(args: argparse.Namespace, policy: str | None = None) -> bool:
+    """One line on stderr when ``policy`` (default ``--policy``) is a file outside the trusted folders
+    and ``--trust`` was not given: a stable-baselines3 zip and a VecNormalize pickle can run code when
+    loaded. Returns whether it warned."""
+    policy = getattr(args, "policy", None) if policy is None else policy
     if policy is None or getattr(args, "trust", False):
         return False
     path = Path(policy).resolve()
@@ -88,7 +88,7 @@ def warn_untrusted_policy(args: argparse.Namespace) -> bool:
     if any(path.is_relative_to(folder) for folder in trusted_policy_folders()):
         return False
     sys.stderr.write(
-        f"delta-gym {args.command}: warning: --policy {policy} is outside the shipped policies and your runs/ "
+        f"delta-gym {args.command}: warning: the policy {policy} is outside the shipped policies and your runs/ "
         "and logs/; loading a policy (SB3 zip, VecNormalize pickle) can run code: use only files you trust "
         "(--trust silences this)\n"
     )

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim
-from delta_gym.errors import DeltaInputError
+from delta_gym.errors import DeltaInputError, check_number
 
 #: Ranges as (low, high) multipliers of the nominal value, drawn uniformly per episode from the
 #: env's generator. Keys are ``DriveParams`` fields or the three mass groups of ``DeltaSim.set_dynamics``.
@@ -26,36 +25,36 @@ RANDOMIZATION = {
 }
 
 _MASS_KEYS = ("disk_mass_scale", "bar_mass_scale", "platform_mass_scale")
+#: Largest multiplier a range may reach.
+MAX_SCALE = 10.0
 
 
 def as_randomization(value: object) -> dict[str, tuple[float, float]] | None:
     """The env's ``randomize`` option as the ranges it draws, or None for the nominal device.
 
     True draws every range of RANDOMIZATION; a mapping draws only its own keys (RANDOMIZATION's
-    names, each a (low, high) multiplier with 0 < low <= high) and leaves the rest nominal, e.g.
-    ``{"motor_coulomb_nm": (0.7, 1.0), "bearing_coulomb_nm": (0.7, 1.0)}`` for a device whose friction
-    is at most the nominal one.
+    names, each a (low, high) multiplier with 0 < low <= high <= MAX_SCALE) and leaves the rest
+    nominal, e.g. ``{"motor_coulomb_nm": (0.7, 1.0), "bearing_coulomb_nm": (0.7, 1.0)}`` for a device
+    whose friction is at most the nominal one.
     """
     if isinstance(value, bool | np.bool_):
         return dict(RANDOMIZATION) if value else None
-    if not isinstance(value, Mapping):
-        raise DeltaInputError(f"randomize must be True, False or a dict of ranges, got {value!r}")
-    ranges: dict[str, tuple[float, float]] = {}
-    for key in RANDOMIZATION:  # RANDOMIZATION's order, so a draw does not depend on the dict's order
-        if key not in value:
-            continue
-        bounds = value[key]
-        try:
-            lo, hi = (float(b) for b in bounds)
-        except (TypeError, ValueError):
-            raise DeltaInputError(f"randomize[{key!r}] must be a (low, high) pair, got {bounds!r}") from None
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
-            raise DeltaInputError(f"randomize[{key!r}] must have 0 < low <= high, got {bounds!r}")
-        ranges[key] = (lo, hi)
-    unknown = sorted(set(value) - set(RANDOMIZATION))
+    if not isinstance(value, Mapping) or not value:
+        raise DeltaInputError(f"randomize must be True, False or a non-empty dict of ranges, got {value!r}")
+    unknown = sorted(map(repr, set(value) - set(RANDOMIZATION)))
     if unknown:
         raise DeltaInputError(f"randomize has unknown keys {unknown}; known: {sorted(RANDOMIZATION)}")
-    return ranges or None
+    ranges: dict[str, tuple[float, float]] = {}
+    for key in (k for k in RANDOMIZATION if k in value):  # RANDOMIZATION's order: draws do not hang on the dict's
+        bounds = value[key]
+        pair = isinstance(bounds, Sequence | np.ndarray) and not isinstance(bounds, str | bytes)
+        if not pair or len(bounds) != 2:
+            raise DeltaInputError(f"randomize[{key!r}] must be a (low, high) pair, got {bounds!r}")
+        lo, hi = (check_number(b, f"randomize[{key!r}]", 0.0, MAX_SCALE, low_open=True) for b in bounds)
+        if lo > hi:
+            raise DeltaInputError(f"randomize[{key!r}] must have low <= high, got {bounds!r}")
+        ranges[key] = (lo, hi)
+    return ranges
 
 
 def randomize_dynamics(
