@@ -45,14 +45,16 @@ def letgo_friction_png(results: dict[str, dict[float, dict]], path: str | Path, 
     interval as a band (a point with a failed episode at the top, as a cross); the guard a dashed line,
     the nominal device a dotted one."""
     plt = use_agg()
-    fig, ax = plt.subplots(figsize=(7.0, 4.8))
+    legend_in = 0.15 * (len(results) + 1) + 0.05
+    height = 4.0 + legend_in
+    fig, ax = plt.subplots(figsize=(7.0, height))
     for name, per in results.items():
         scales = sorted(per)
         mean = [_clip(per[s]["letgo_mmps"]) for s in scales]
         lo = [_clip(per[s]["ci95"][0] if per[s]["ci95"] else None) for s in scales]
         hi = [_clip(per[s]["ci95"][1] if per[s]["ci95"] else None) for s in scales]
         (line,) = ax.plot(scales, mean, "o-", ms=4, label=name)
-        ax.fill_between(scales, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
+        ax.fill_between(scales, lo, hi, color=line.get_color(), alpha=0.08, lw=0)
         failed = [s for s in scales if per[s]["failed"]]
         ax.plot(failed, [PLOT_TOP_MMPS] * len(failed), "x", ms=8, color=line.get_color())
     ax.axhline(guard_mmps, ls="--", lw=1, color="black", label=f"let-go guard ({guard_mmps:g} mm/s)")
@@ -61,8 +63,8 @@ def letgo_friction_png(results: dict[str, dict[float, dict]], path: str | Path, 
     ax.set_ylim(PLOT_FLOOR_MMPS, PLOT_TOP_MMPS * 1.5)
     ax.set_xlabel("device's Coulomb friction / nominal (the models keep the nominal)")
     ax.set_ylabel("released handle's speed (mm/s)")
-    ax.legend(fontsize=6, loc="upper right")
-    fig.tight_layout()
+    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=1, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, legend_in / height, 1, 1))
     out = save_png(fig, path, dpi=110)
     plt.close(fig)
     return out
