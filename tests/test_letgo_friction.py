@@ -78,3 +78,24 @@ def test_building_the_cli_parser_loads_no_simulator():
     code = "import sys; from delta_gym.cli import build_parser; build_parser(); print('pybullet' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_a_policy_from_elsewhere_warns(tmp_path, capsys, monkeypatch):
+    import shutil
+    from importlib import resources
+
+    import delta_gym.bench.friction as friction
+    from delta_gym.cli import main
+
+    def stop(*args, **kwargs):
+        raise DeltaInputError("stopped where the policies load")
+
+    monkeypatch.setattr(friction, "letgo_by_friction", stop)
+    elsewhere = tmp_path / "downloads" / "residual_td3.zip"
+    elsewhere.parent.mkdir()
+    shutil.copy(str(resources.files("delta_gym") / "policies" / "residual_td3.zip"), elsewhere)
+    assert main(["letgo-friction", "--controllers", str(elsewhere), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"warning: the policy {elsewhere} is outside" in err and "stopped where the policies load" in err
+    assert main(["letgo-friction", "--controllers", str(elsewhere), "--trust", "--out", str(tmp_path / "out")]) == 2
+    assert "warning" not in capsys.readouterr().err

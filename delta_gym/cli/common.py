@@ -79,6 +79,7 @@ def warn_untrusted_policy(args: argparse.Namespace, policy: str | None = None) -
     """One line on stderr when ``policy`` (default ``--policy``) is a file outside the trusted folders
     and ``--trust`` was not given: a stable-baselines3 zip and a VecNormalize pickle can run code when
     loaded. Returns whether it warned."""
+    label = "--policy" if policy is None else "the policy"
     policy = getattr(args, "policy", None) if policy is None else policy
     if policy is None or getattr(args, "trust", False):
         return False
@@ -88,7 +89,7 @@ def warn_untrusted_policy(args: argparse.Namespace, policy: str | None = None) -
     if any(path.is_relative_to(folder) for folder in trusted_policy_folders()):
         return False
     sys.stderr.write(
-        f"delta-gym {args.command}: warning: the policy {policy} is outside the shipped policies and your runs/ "
+        f"delta-gym {args.command}: warning: {label} {policy} is outside the shipped policies and your runs/ "
         "and logs/; loading a policy (SB3 zip, VecNormalize pickle) can run code: use only files you trust "
         "(--trust silences this)\n"
     )
