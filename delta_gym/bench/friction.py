@@ -15,7 +15,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from delta_gym.bench.compensation import cached_controllers
-from delta_gym.bench.config import DIAGNOSE_SEED_BASE, FRICTION_LETGO_EPISODES, FRICTION_SCALES, BenchConfig
+from delta_gym.bench.config import (
+    BENCH_SEED_BASE,
+    DIAGNOSE_SEED_BASE,
+    FRICTION_LETGO_EPISODES,
+    FRICTION_SCALES,
+    BenchConfig,
+)
 from delta_gym.bench.parallel import run_units
 from delta_gym.bench.sections import letgo_section
 from delta_gym.control import Controller, ResidualPolicyController
@@ -51,6 +57,12 @@ def sensorless_controllers() -> list[str]:
         if kwargs.get("observer") and not kwargs["force_sensor"]:
             out.append(c.name)
     return out
+
+
+def letgo_config(episodes: int = FRICTION_LETGO_EPISODES, held_out: bool = False) -> BenchConfig:
+    """The sweep's let-go episodes: on the diagnostics' training seeds (``DIAGNOSE_SEED_BASE``), or on
+    the benchmark's held-out ones."""
+    return BenchConfig(seed_base=BENCH_SEED_BASE if held_out else DIAGNOSE_SEED_BASE, letgo_episodes=episodes)
 
 
 _LOADED: dict[str, Controller] = {}
@@ -102,8 +114,7 @@ def letgo_by_friction(
     """``{controller: {scale: {"letgo_mmps", "ci95", "failed"}}}``: the benchmark's let-go section of
     each controller (``resolve_controller``) on a device whose Coulomb friction is each of ``scales``
     times the nominal one. ``letgo_mmps`` and ``ci95`` are None where an episode failed. ``cfg``
-    defaults to the training seeds of the diagnostics (``DIAGNOSE_SEED_BASE``) and
-    ``FRICTION_LETGO_EPISODES`` episodes. One unit per controller and scale on ``jobs`` workers."""
+    defaults to ``letgo_config()``. One unit per controller and scale on ``jobs`` workers."""
     controllers = list(dict.fromkeys(controllers))
     scales = sorted(dict.fromkeys(_check_scale(s) for s in scales))
     if not controllers:
@@ -112,8 +123,7 @@ def letgo_by_friction(
         raise DeltaInputError("no friction scale given")
     for spec in controllers:
         resolve_controller(spec)  # a bad name fails here, before any worker starts
-    if cfg is None:
-        cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=FRICTION_LETGO_EPISODES)
+    cfg = letgo_config() if cfg is None else cfg
     units = [_Unit(c, s, cfg) for c in controllers for s in scales]
     got = run_units(
         _run_unit, units, jobs, progress, stage="let-go by friction", label=lambda u: f"{u.controller} at x{u.scale:g}"

@@ -14,14 +14,8 @@ from delta_gym.cli.common import add_jobs, add_out, add_trust, check_outputs, wa
 def cmd_letgo_friction(args: argparse.Namespace) -> int:
     """Each controller's released-handle speed on devices whose Coulomb friction is scaled."""
     out = check_outputs(args)
-    from delta_gym.bench.config import (
-        BENCH_SEED_BASE,
-        DIAGNOSE_SEED_BASE,
-        FRICTION_LETGO_EPISODES,
-        FRICTION_SCALES,
-        BenchConfig,
-    )
-    from delta_gym.bench.friction import LETGO_GUARD_MMPS, letgo_by_friction, sensorless_controllers
+    from delta_gym.bench.config import FRICTION_LETGO_EPISODES, FRICTION_SCALES
+    from delta_gym.bench.friction import LETGO_GUARD_MMPS, letgo_by_friction, letgo_config, sensorless_controllers
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.friction import letgo_friction_png, letgo_friction_table
 
@@ -29,16 +23,14 @@ def cmd_letgo_friction(args: argparse.Namespace) -> int:
     for spec in controllers:
         if Path(spec).exists():
             warn_untrusted_policy(args, spec)
-    seed_base = BENCH_SEED_BASE if args.held_out else DIAGNOSE_SEED_BASE
-    episodes = args.episodes or FRICTION_LETGO_EPISODES
-    cfg = BenchConfig(seed_base=seed_base, letgo_episodes=episodes)
+    cfg = letgo_config(args.episodes or FRICTION_LETGO_EPISODES, held_out=args.held_out)
     with rich_progress(not args.no_progress) as progress:
         results = letgo_by_friction(controllers, args.scales or FRICTION_SCALES, cfg, jobs=args.jobs, progress=progress)
     console().print(letgo_friction_table(results, LETGO_GUARD_MMPS))
     png = letgo_friction_png(results, out / "letgo_friction.png", LETGO_GUARD_MMPS)
     data = {
-        "episodes": episodes,
-        "seed_base": seed_base,
+        "episodes": cfg.letgo_count,
+        "seed_base": cfg.seed_base,
         "guard_mmps": LETGO_GUARD_MMPS,
         "controllers": {name: {f"{s:g}": r for s, r in per.items()} for name, per in results.items()},
     }

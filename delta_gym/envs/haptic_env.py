@@ -239,7 +239,6 @@ class DeltaHapticEnv(gym.Env):
         self.physics_hz, self.control_hz = float(physics_hz), float(control_hz)
         self.n_substeps = int(round(ratio))
         self.dt_s = 1.0 / physics_hz
-        self.randomize = self.randomization is not None
         self.force_sensor = bool(force_sensor)
         self.sensor = ForceSensor(as_force_sensor_model(force_sensor_model), 1.0 / physics_hz)
         self.observer = bool(observer)
@@ -249,10 +248,11 @@ class DeltaHapticEnv(gym.Env):
         self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
         try:
-            sim = self.sim
-            observer_obj = None
-            if self.observer:
-                observer_obj = identified_observer(params, compensator_obj, sim.drive, sim.dt_s, friction_scale)
+            observer_obj = (
+                identified_observer(params, compensator_obj, self.sim.drive, self.sim.dt_s, friction_scale)
+                if self.observer
+                else None
+            )
             self.servo = ServoLoop(
                 self.sim,
                 compensator_obj,
@@ -305,6 +305,11 @@ class DeltaHapticEnv(gym.Env):
 
     def __setstate__(self, state: dict) -> None:
         self.__init__(**state["init_kwargs"])
+
+    @property
+    def randomize(self) -> bool:
+        """Whether the device is drawn per episode (``randomization`` holds the ranges)."""
+        return self.randomization is not None
 
     def _observation(self) -> np.ndarray:
         return self.layout.build(self.servo.state, self._last_action, self._hand_reading)
