@@ -1,5 +1,6 @@
 """The let-go guard by the device's friction: a released handle under observer feedback alone runs
-on a device with half the friction its model holds, and stays put on the nominal device."""
+on a device with half the friction its model holds, and stays put on the nominal device, or on that
+device once its friction is identified on it."""
 
 from __future__ import annotations
 
@@ -10,9 +11,19 @@ import sys
 import pytest
 
 from delta_gym.bench.config import DIAGNOSE_SEED_BASE, BenchConfig
-from delta_gym.bench.friction import letgo_by_friction, resolve_controller, scaled_coulomb, sensorless_controllers
+from delta_gym.bench.friction import (
+    identified_friction_scale,
+    letgo_by_friction,
+    resolve_controller,
+    scaled_coulomb,
+    sensorless_controllers,
+    with_identified_friction,
+)
+from delta_gym.control.base import controller_env_kwargs
 from delta_gym.device.drive import DriveParams
 from delta_gym.errors import DeltaInputError
+from delta_gym.firmware.identification import observer_friction_scale
+from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
 
 LAW = "calibrated+observer feedback (1 kHz, gain 2)"
 
@@ -44,6 +55,39 @@ def test_observer_feedback_lets_a_released_handle_run_with_half_the_friction():
     assert half["ci95"][0] <= half["letgo_mmps"] <= half["ci95"][1]
 
 
+def test_identified_on_a_device_with_half_the_friction_the_sensor_holds_it_and_the_handle_stays():
+    got = letgo_by_friction([LAW], [0.5], BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=2), identify=True)
+    half = got[LAW][0.5]
+    assert 0.4 < half["identified_friction_scale"] < 0.55  # the identification finds about half
+    assert half["observer_friction_scale"] == half["identified_friction_scale"]  # the law has no margin of its own
+    assert not half["failed"] and half["letgo_mmps"] < 1.0
+
+
+def test_the_identified_scale_is_the_coulomb_friction_over_the_models():
+    shipped = load_dynamics()
+    assert observer_friction_scale(shipped) == 1.0
+    assert observer_friction_scale(LumpedDynamics(0.9, 4e-3, 0.03, 0.0), LumpedDynamics(0.9, 4e-3, 0.06, 0.0)) == 0.5
+    with pytest.raises(DeltaInputError, match="Coulomb friction must be > 0"):
+        observer_friction_scale(shipped, LumpedDynamics(0.9, 4e-3, 0.0, 0.0))
+    assert identified_friction_scale(1.0) == pytest.approx(1.0, abs=0.01)  # the shipped file was identified so
+
+
+def test_an_identified_friction_keeps_the_controllers_own_margin():
+    law = resolve_controller(LAW)
+    margined = with_identified_friction(law, 0.75)
+    twice = with_identified_friction(margined, 0.5)
+    assert controller_env_kwargs(margined)["observer_friction_scale"] == 0.75
+    assert controller_env_kwargs(twice)["observer_friction_scale"] == 0.375
+    assert controller_env_kwargs(law).get("observer_friction_scale", 1.0) == 1.0  # the cached one is untouched
+    static = resolve_controller("calibrated")
+    assert with_identified_friction(static, 0.5) is static  # no friction model, nothing to scale
+    fitted = resolve_controller("analytic+fitted law (1 kHz, observer)")
+    halved = with_identified_friction(fitted, 0.5)
+    assert halved.residual_law.dynamics.coulomb_nm == 0.5 * fitted.residual_law.dynamics.coulomb_nm
+    assert halved.residual_law.friction_gain == fitted.residual_law.friction_gain  # the fitted gains stay
+    assert controller_env_kwargs(halved)["observer_friction_scale"] == 0.5
+
+
 def test_the_default_controllers_are_the_benchmarks_sensorless_ones():
     names = sensorless_controllers()
     assert LAW in names and "analytic+fitted law (1 kHz, observer)" in names
@@ -70,6 +114,7 @@ def test_letgo_friction_cli_writes_its_table_figure_and_json(tmp_path, capsys):
     assert data["episodes"] == 1 and data["seed_base"] == DIAGNOSE_SEED_BASE
     assert not got["failed"] and 0.0 <= got["letgo_mmps"] < 1.0
     assert (tmp_path / "letgo_friction.png").stat().st_size > 0
+    assert not data["identified"] and got["identified_friction_scale"] is None
     assert main(["letgo-friction", "--controllers", "no-such", "--out", str(tmp_path)]) == 2
     assert "neither a benchmark controller" in capsys.readouterr().err
 
@@ -99,3 +144,16 @@ def test_a_policy_from_elsewhere_warns(tmp_path, capsys, monkeypatch):
     assert f"warning: the policy {elsewhere} is outside" in err and "stopped where the policies load" in err
     assert main(["letgo-friction", "--controllers", str(elsewhere), "--trust", "--out", str(tmp_path / "out")]) == 2
     assert "warning" not in capsys.readouterr().err
+
+
+def test_identify_cli_prints_the_friction_scale_for_a_device_with_less_friction(tmp_path, capsys):
+    from delta_gym.cli import main
+
+    out = tmp_path / "dynamics.json"
+    args = ["identify", "--duration", "3", "--coulomb-scale", "0.5", "--no-progress", "--out", str(out)]
+    assert main(args) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    scale = observer_friction_scale(load_dynamics(out))
+    assert 0.35 < scale < 0.6 and f"observer_friction_scale {scale:.3f}" in text
+    assert main(["identify", "--coulomb-scale", "0", "--out", str(out)]) == 2
+    assert "friction scale" in capsys.readouterr().err

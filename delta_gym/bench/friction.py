@@ -5,11 +5,14 @@ holds the identified friction. Friction the model has and the device lacks reads
 along the motion, and a released handle may run on (``docs/controllers.md``, "Its friction margin").
 ``letgo_by_friction`` runs the benchmark's let-go section on devices whose Coulomb friction, motor and
 bearing, is scaled, every controller's models left as they are: how much friction error each one
-tolerates before it lets a released handle run.
+tolerates before it lets a released handle run. With ``identify``, each device's friction is first
+identified on it (``firmware.identification``, as on a real device before any hand holds it) and the
+virtual force sensor holds that friction: what identifying on the device buys.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,8 +31,11 @@ from delta_gym.control import Controller, ResidualPolicyController
 from delta_gym.control.base import controller_env_kwargs
 from delta_gym.control.exported import ExportedController
 from delta_gym.device.drive import DriveParams
+from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError, check_number
 from delta_gym.firmware.controller_file import is_controller_folder
+from delta_gym.firmware.dynamics_law import IdentifiedDynamicsLaw, make_residual_law
+from delta_gym.firmware.identification import identify, observer_friction_scale
 from delta_gym.progress import ProgressHook
 
 #: The let-go guard (mm/s): a released handle moving slower is left where it came to rest.
@@ -87,21 +93,61 @@ def resolve_controller(spec: str) -> Controller:
     return ctrl
 
 
+def identified_friction_scale(scale: float) -> float:
+    """The ``observer_friction_scale`` identified on the simulated device whose Coulomb friction is
+    ``scale`` times the nominal one: the firmware's identification (its excitation seed and length),
+    the identified Coulomb friction over the shipped model's."""
+    sim = DeltaSim(drive=scaled_coulomb(DriveParams(), scale))
+    try:
+        return observer_friction_scale(identify(sim, sim.drive).dynamics)
+    finally:
+        sim.close()
+
+
+def with_identified_friction(controller: Controller, scale: float) -> Controller:
+    """A copy of ``controller`` whose friction models hold ``scale`` times the friction they held: its
+    virtual force sensor's (its own ``observer_friction_scale``, a margin, kept in the product) and its
+    1 kHz law's, if the law feeds the identified friction forward. ``controller`` itself if it has
+    neither."""
+    kwargs = controller_env_kwargs(controller)
+    law = getattr(controller, "residual_law", None)
+    feeds_friction = isinstance(law, IdentifiedDynamicsLaw)
+    if not kwargs.get("observer") and not feeds_friction:
+        return controller
+    out = copy.copy(controller)
+    if kwargs.get("observer"):
+        margin = float(kwargs.get("observer_friction_scale", 1.0))
+        out.env_kwargs = {**(getattr(controller, "env_kwargs", None) or {}), "observer_friction_scale": scale * margin}
+    if feeds_friction:
+        spec = law.spec()
+        spec["dynamics"]["coulomb_nm"] *= scale
+        spec["dynamics"]["viscous_nms"] *= scale
+        out.residual_law = make_residual_law(spec, law.params)
+    return out
+
+
 @dataclass(frozen=True)
 class _Unit:
     controller: str
     scale: float
     cfg: BenchConfig
+    observer_scale: float | None = None  # None: the controller's models as they are
 
 
 def _run_unit(unit: _Unit) -> dict:
     drive = scaled_coulomb(DriveParams(), unit.scale)
-    got = letgo_section(resolve_controller(unit.controller), unit.cfg, drive=drive)
+    ctrl = resolve_controller(unit.controller)
+    if unit.observer_scale is not None:
+        ctrl = with_identified_friction(ctrl, unit.observer_scale)
+    got = letgo_section(ctrl, unit.cfg, drive=drive)
+    kwargs = controller_env_kwargs(ctrl)
+    held = float(kwargs.get("observer_friction_scale", 1.0)) if kwargs.get("observer") else None
     key = "letgo_drift_mmps"
     mean = got["values"][key]
+    scales = {"observer_friction_scale": held, "identified_friction_scale": unit.observer_scale}
     if math.isinf(mean):  # an episode failed (or never released): no speed to average
-        return {"letgo_mmps": None, "ci95": None, "failed": True}
-    return {"letgo_mmps": mean, "ci95": [float(v) for v in got["ci95"][key]], "failed": False}
+        return {"letgo_mmps": None, "ci95": None, "failed": True, **scales}
+    return {"letgo_mmps": mean, "ci95": [float(v) for v in got["ci95"][key]], "failed": False, **scales}
 
 
 def letgo_by_friction(
@@ -110,11 +156,16 @@ def letgo_by_friction(
     cfg: BenchConfig | None = None,
     jobs: int = 1,
     progress: ProgressHook | None = None,
+    identify: bool = False,
 ) -> dict[str, dict[float, dict]]:
-    """``{controller: {scale: {"letgo_mmps", "ci95", "failed"}}}``: the benchmark's let-go section of
-    each controller (``resolve_controller``) on a device whose Coulomb friction is each of ``scales``
-    times the nominal one. ``letgo_mmps`` and ``ci95`` are None where an episode failed. ``cfg``
-    defaults to ``letgo_config()``. One unit per controller and scale on ``jobs`` workers."""
+    """``{controller: {scale: {"letgo_mmps", "ci95", "failed", "observer_friction_scale",
+    "identified_friction_scale"}}}``: the benchmark's let-go section of each controller
+    (``resolve_controller``) on a device whose Coulomb friction is each of ``scales`` times the nominal
+    one. ``letgo_mmps`` and ``ci95`` are None where an episode failed; ``observer_friction_scale`` is the
+    share of the shipped friction the virtual force sensor held (None without one). With ``identify``
+    the friction is first identified on each device (``identified_friction_scale``, else None) and
+    each controller's friction models hold it (``with_identified_friction``).
+    ``cfg`` defaults to ``letgo_config()``. One unit per controller and scale on ``jobs`` workers."""
     controllers = list(dict.fromkeys(controllers))
     scales = sorted(dict.fromkeys(_check_scale(s) for s in scales))
     if not controllers:
@@ -124,7 +175,13 @@ def letgo_by_friction(
     for spec in controllers:
         resolve_controller(spec)  # a bad name fails here, before any worker starts
     cfg = letgo_config() if cfg is None else cfg
-    units = [_Unit(c, s, cfg) for c in controllers for s in scales]
+    identified: dict[float, float | None] = dict.fromkeys(scales)
+    if identify:
+        got = run_units(
+            identified_friction_scale, scales, jobs, progress, stage="identify", label=lambda s: f"the device at x{s:g}"
+        )
+        identified = dict(zip(scales, got, strict=True))
+    units = [_Unit(c, s, cfg, identified[s]) for c in controllers for s in scales]
     got = run_units(
         _run_unit, units, jobs, progress, stage="let-go by friction", label=lambda u: f"{u.controller} at x{u.scale:g}"
     )

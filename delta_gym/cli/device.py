@@ -168,12 +168,14 @@ def cmd_identify(args: argparse.Namespace) -> int:
     path = check_output_file(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "identify" / "dynamics.json", "--out")
     if not args.duration > 0:
         raise DeltaInputError(f"--duration must be > 0 seconds, got {args.duration:g}")
+    from delta_gym.bench.friction import scaled_coulomb
+    from delta_gym.device.drive import DriveParams
     from delta_gym.device.sim import DeltaSim
-    from delta_gym.firmware.identification import identify
+    from delta_gym.firmware.identification import identify, observer_friction_scale
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.identification import identification_table
 
-    sim = DeltaSim()
+    sim = DeltaSim(drive=scaled_coulomb(DriveParams(), args.coulomb_scale))
     try:
         with rich_progress(not args.no_progress) as progress:
             result = identify(sim, sim.drive, args.duration, args.seed, calibration=args.calibration, progress=progress)
@@ -183,6 +185,11 @@ def cmd_identify(args: argparse.Namespace) -> int:
     con = console()
     con.print(identification_table(result))
     con.print(f"wrote {path} (use it with IdentifiedDynamicsController(dynamics='{path}'))")
+    scale = observer_friction_scale(result.dynamics)
+    con.print(
+        f"its Coulomb friction is x{scale:.3f} the shipped model's: run a controller without a force sensor on"
+        f" this device with observer_friction_scale {scale:.3f} (times any margin it was trained with)"
+    )
     return 0
 
 
@@ -191,6 +198,12 @@ def add_identify(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", default=None, help="dynamics JSON (default out/identify/dynamics.json)")
     p.add_argument("--duration", type=finite_float, default=20.0, help="seconds of excitation")
     p.add_argument("--seed", type=nonnegative_int, default=555)
+    p.add_argument(
+        "--coulomb-scale",
+        type=finite_float,
+        default=1.0,
+        help="the simulated device's Coulomb friction, motor and bearing, over the nominal one",
+    )
     p.add_argument(
         "--calibration",
         type=calibration_file,

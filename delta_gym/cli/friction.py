@@ -25,13 +25,20 @@ def cmd_letgo_friction(args: argparse.Namespace) -> int:
             warn_untrusted_policy(args, spec)
     cfg = letgo_config(args.episodes or FRICTION_LETGO_EPISODES, held_out=args.held_out)
     with rich_progress(not args.no_progress) as progress:
-        results = letgo_by_friction(controllers, args.scales or FRICTION_SCALES, cfg, jobs=args.jobs, progress=progress)
-    console().print(letgo_friction_table(results, LETGO_GUARD_MMPS))
-    png = letgo_friction_png(results, out / "letgo_friction.png", LETGO_GUARD_MMPS)
+        scales = args.scales or FRICTION_SCALES
+        results = letgo_by_friction(controllers, scales, cfg, jobs=args.jobs, progress=progress, identify=args.identify)
+    con = console()
+    con.print(letgo_friction_table(results, LETGO_GUARD_MMPS, args.identify))
+    if args.identify:
+        per = next(iter(results.values()))
+        found = ", ".join(f"x{s:g}: {p['identified_friction_scale']:.3f}" for s, p in per.items())
+        con.print(f"identified Coulomb friction over the shipped model's, by device: {found}")
+    png = letgo_friction_png(results, out / "letgo_friction.png", LETGO_GUARD_MMPS, args.identify)
     data = {
         "episodes": cfg.letgo_count,
         "seed_base": cfg.seed_base,
         "guard_mmps": LETGO_GUARD_MMPS,
+        "identified": args.identify,
         "controllers": {name: {f"{s:g}": r for s, r in per.items()} for name, per in results.items()},
     }
     (out / "letgo_friction.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
@@ -70,6 +77,12 @@ def add_letgo_friction(sub: argparse._SubParsersAction) -> None:
         "--held-out",
         action="store_true",
         help="the benchmark's held-out seeds (default: the diagnostics' training seeds, to choose on)",
+    )
+    p.add_argument(
+        "--identify",
+        action="store_true",
+        help="identify each device's friction first (the firmware's identification, as on a real device) and"
+        " give it to the virtual force sensor, times the controller's own margin",
     )
     add_trust(p)
     add_jobs(p)

@@ -17,7 +17,7 @@ import numpy as np
 
 from delta_gym.errors import DeltaInputError
 from delta_gym.firmware.protocol import BenchDevice, DriveDatasheet
-from delta_gym.model.dynamics import PARAMETERS, STICTION_SPEED_RADPS, LumpedDynamics, regressor
+from delta_gym.model.dynamics import PARAMETERS, STICTION_SPEED_RADPS, LumpedDynamics, load_dynamics, regressor
 from delta_gym.model.kinematics import forward_kinematics, inverse_kinematics, jacobian
 from delta_gym.model.params import DeltaParams
 from delta_gym.model.statics import GravityCompensator, make_compensator
@@ -177,3 +177,13 @@ def identify(
     enc, tau = record_excitation(device, gravity, duration_s, seed, progress)
     dyn, rms, explained, n = fit_dynamics(enc, tau, gravity, device.dt_s, params)
     return IdentificationResult(dyn, n, rms, explained, reference_dynamics(params, datasheet))
+
+
+def observer_friction_scale(identified: LumpedDynamics, model: LumpedDynamics | None = None) -> float:
+    """The ``observer_friction_scale`` that gives the virtual force sensor the Coulomb friction identified
+    on a device: ``identified``'s Coulomb friction over ``model``'s, the friction the sensor's model
+    holds (default: the shipped ``dynamics.json``). Below 1 on a device with less friction than that."""
+    model = load_dynamics() if model is None else model
+    if not model.coulomb_nm > 0.0:
+        raise DeltaInputError(f"the model's Coulomb friction must be > 0 N m to scale it, got {model.coulomb_nm:g}")
+    return identified.coulomb_nm / model.coulomb_nm

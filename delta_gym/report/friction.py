@@ -20,13 +20,19 @@ def _fmt(point: dict, guard_mmps: float) -> str:
     return f"[red]{text}[/red]" if point["letgo_mmps"] > guard_mmps else text
 
 
-def letgo_friction_table(results: dict[str, dict[float, dict]], guard_mmps: float) -> Table:
+def _models(identified: bool) -> str:
+    if identified:
+        return "the virtual force sensor holds the friction identified on each device"
+    return "the controllers' models are the nominal device's"
+
+
+def letgo_friction_table(results: dict[str, dict[float, dict]], guard_mmps: float, identified: bool = False) -> Table:
     """One row per controller, one column per friction scale; over the guard in red, "failed" where an
-    episode failed."""
+    episode failed. ``identified``: the sweep identified each device's friction first."""
     scales = sorted({s for per in results.values() for s in per})
     table = Table(
         title=f"Released handle's speed (mm/s) by the device's Coulomb friction (guard {guard_mmps:g} mm/s; "
-        "the controllers' models are the nominal device's)"
+        f"{_models(identified)})"
     )
     table.add_column("controller")
     for s in scales:
@@ -40,7 +46,9 @@ def _clip(v: float | None) -> float:
     return PLOT_TOP_MMPS if v is None else min(max(v, PLOT_FLOOR_MMPS), PLOT_TOP_MMPS)
 
 
-def letgo_friction_png(results: dict[str, dict[float, dict]], path: str | Path, guard_mmps: float) -> Path:
+def letgo_friction_png(
+    results: dict[str, dict[float, dict]], path: str | Path, guard_mmps: float, identified: bool = False
+) -> Path:
     """Let-go speed (log scale) against the friction scale, one line per controller with its 95 %
     interval as a band (a point with a failed episode at the top, as a cross); the guard a dashed line,
     the nominal device a dotted one."""
@@ -61,7 +69,8 @@ def letgo_friction_png(results: dict[str, dict[float, dict]], path: str | Path, 
     ax.axvline(1.0, ls=":", lw=1, color="black")
     ax.set_yscale("log")
     ax.set_ylim(PLOT_FLOOR_MMPS, PLOT_TOP_MMPS * 1.5)
-    ax.set_xlabel("device's Coulomb friction / nominal (the models keep the nominal)")
+    models = "the sensor's friction identified on each" if identified else "the models keep the nominal"
+    ax.set_xlabel(f"device's Coulomb friction / nominal ({models})")
     ax.set_ylabel("released handle's speed (mm/s)")
     fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=1, fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, legend_in / height, 1, 1))
