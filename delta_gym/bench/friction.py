@@ -6,8 +6,8 @@ along the motion, and a released handle may run on (``docs/controllers.md``, "It
 ``letgo_by_friction`` runs the benchmark's let-go section on devices whose Coulomb friction, motor and
 bearing, is scaled, every controller's models left as they are: how much friction error each one
 tolerates before it lets a released handle run. With ``identify``, each device's friction is first
-identified on it (``firmware.identification``, as on a real device before any hand holds it) and the
-virtual force sensor holds that friction: what identifying on the device buys.
+identified on it (``firmware.identification``, as on a real device before any hand holds it) and every
+controller's friction models hold that friction: what identifying on the device buys.
 """
 
 from __future__ import annotations
@@ -131,20 +131,20 @@ class _Unit:
     controller: str
     scale: float
     cfg: BenchConfig
-    observer_scale: float | None = None  # None: the controller's models as they are
+    identified_scale: float | None = None  # None: the controller's models as they are
 
 
 def _run_unit(unit: _Unit) -> dict:
     drive = scaled_coulomb(DriveParams(), unit.scale)
     ctrl = resolve_controller(unit.controller)
-    if unit.observer_scale is not None:
-        ctrl = with_identified_friction(ctrl, unit.observer_scale)
+    if unit.identified_scale is not None:
+        ctrl = with_identified_friction(ctrl, unit.identified_scale)
     got = letgo_section(ctrl, unit.cfg, drive=drive)
     kwargs = controller_env_kwargs(ctrl)
     held = float(kwargs.get("observer_friction_scale", 1.0)) if kwargs.get("observer") else None
     key = "letgo_drift_mmps"
     mean = got["values"][key]
-    scales = {"observer_friction_scale": held, "identified_friction_scale": unit.observer_scale}
+    scales = {"observer_friction_scale": held, "identified_friction_scale": unit.identified_scale}
     if math.isinf(mean):  # an episode failed (or never released): no speed to average
         return {"letgo_mmps": None, "ci95": None, "failed": True, **scales}
     return {"letgo_mmps": mean, "ci95": [float(v) for v in got["ci95"][key]], "failed": False, **scales}
