@@ -100,3 +100,18 @@ def test_haptic_metrics_stack_the_observations_of_a_frame_stacked_policy():
         assert metrics._controller(metrics._make("task")).frame_stack == 3
     finally:
         setup.venv.close()
+
+
+def test_training_without_tensorboard_leaves_no_folder_in_the_temporary_directory(tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3's default logger would make one
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    hp = load_hyperparams("sac", "DeltaHaptic-v0")
+    hp.update(SMALL)
+    setup = build("DeltaHaptic-v0", "sac", hp, seed=0, n_envs=1, timesteps=20, subproc=False)
+    try:
+        setup.model.learn(20)
+    finally:
+        setup.venv.close()
+    assert not list(tmp_path.iterdir())

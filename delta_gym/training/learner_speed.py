@@ -55,7 +55,7 @@ def run_learner_speed(
 ) -> dict[str, Any]:
     """Median seconds per 1,000 env steps of each learner (``steps`` past the warm-up, ``repeats`` interleaved)."""
     from delta_gym.progress import report
-    from delta_gym.training.train import load_hyperparams
+    from delta_gym.training.train import folderless_logger, load_hyperparams
 
     hp = dict(hyperparams or load_hyperparams("sac", env_id))
     kinds = ["sb3"] + (["sbx"] if sbx_available() else [])
@@ -68,6 +68,7 @@ def run_learner_speed(
         for kind in kinds:
             env = _make_env(env_id, kwargs, n_envs, seed + r)
             model = _learner(kind, env, hp, seed + r)
+            model.set_logger(folderless_logger())
             model.learn(warm + n_envs)  # warm-up and the first compilation (sbx's jit), not timed
             t0 = time.perf_counter()
             model.learn(steps, reset_num_timesteps=False)

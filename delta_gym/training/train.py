@@ -141,6 +141,14 @@ class Setup:
         return env
 
 
+def folderless_logger(verbose: int = 0):
+    """An SB3 logger that writes to stdout when ``verbose``, and to no folder: without one, SB3 makes
+    an empty ``SB3-<date>`` folder in the temporary directory at every ``learn``."""
+    from stable_baselines3.common.logger import HumanOutputFormat, Logger
+
+    return Logger(None, [HumanOutputFormat(sys.stdout)] if verbose else [])
+
+
 def build(
     env_id: str,
     algo: str,
@@ -217,6 +225,8 @@ def build(
     except (TypeError, ValueError, AssertionError) as exc:  # SB3 checks some arguments with assert
         venv.close()
         raise DeltaInputError(f"bad hyperparameter for {algo}: {' '.join(str(exc).split())}") from exc
+    if tensorboard_log is None:
+        model.set_logger(folderless_logger(verbose))
     saved = {k: v for k, v in hp.items() if k not in ("action_noise",)}
     if noise_type:
         saved.update(noise_type=noise_type, noise_std=noise_std)
