@@ -1,6 +1,6 @@
 """The let-go guard by the device's friction: a released handle under observer feedback alone runs
-on a device with half the friction its model holds, and stays put on the nominal device, or on that
-device once its friction is identified on it."""
+on a device with less friction than its model holds, and stays put on the nominal device, and on the
+device with a quarter less once that friction is identified on it."""
 
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ from delta_gym.firmware.identification import observer_friction_scale
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics
 
 LAW = "calibrated+observer feedback (1 kHz, gain 2)"
+FITTED = "analytic+fitted law (1 kHz, observer)"
 
 
 def _strict_json(text: str) -> dict:
@@ -55,12 +56,15 @@ def test_observer_feedback_lets_a_released_handle_run_with_half_the_friction():
     assert half["ci95"][0] <= half["letgo_mmps"] <= half["ci95"][1]
 
 
-def test_identified_on_a_device_with_half_the_friction_the_sensor_holds_it_and_the_handle_stays():
-    got = letgo_by_friction([LAW], [0.5], BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=2), identify=True)
-    half = got[LAW][0.5]
-    assert 0.4 < half["identified_friction_scale"] < 0.55  # the identification finds about half
-    assert half["observer_friction_scale"] == half["identified_friction_scale"]  # the law has no margin of its own
-    assert not half["failed"] and half["letgo_mmps"] < 1.0
+def test_identified_on_a_device_with_less_friction_observer_feedback_holds_a_released_handle():
+    cfg = BenchConfig(seed_base=DIAGNOSE_SEED_BASE, letgo_episodes=3)  # the third runs away on the model
+    plain = letgo_by_friction([LAW], [0.75], cfg)[LAW][0.75]
+    found = letgo_by_friction([LAW], [0.75], cfg, identify=True)[LAW][0.75]
+    assert plain["identified_friction_scale"] is None and plain["observer_friction_scale"] == 1.0
+    assert 0.7 < found["identified_friction_scale"] < 0.76  # the identification finds about x0.75
+    assert found["observer_friction_scale"] == found["identified_friction_scale"]  # no margin of its own
+    assert not plain["failed"] and not found["failed"]
+    assert found["letgo_mmps"] < 1.0 < plain["letgo_mmps"]
 
 
 def test_the_identified_scale_is_the_coulomb_friction_over_the_models():
@@ -81,7 +85,7 @@ def test_an_identified_friction_keeps_the_controllers_own_margin():
     assert controller_env_kwargs(law).get("observer_friction_scale", 1.0) == 1.0  # the cached one is untouched
     static = resolve_controller("calibrated")
     assert with_identified_friction(static, 0.5) is static  # no friction model, nothing to scale
-    fitted = resolve_controller("analytic+fitted law (1 kHz, observer)")
+    fitted = resolve_controller(FITTED)
     halved = with_identified_friction(fitted, 0.5)
     assert halved.residual_law.dynamics.coulomb_nm == 0.5 * fitted.residual_law.dynamics.coulomb_nm
     assert halved.residual_law.friction_gain == fitted.residual_law.friction_gain  # the fitted gains stay
@@ -90,7 +94,7 @@ def test_an_identified_friction_keeps_the_controllers_own_margin():
 
 def test_the_default_controllers_are_the_benchmarks_sensorless_ones():
     names = sensorless_controllers()
-    assert LAW in names and "analytic+fitted law (1 kHz, observer)" in names
+    assert LAW in names and FITTED in names
     assert not any("force sensor" in n or "force feedback (1 kHz, gain 4)" in n for n in names)
     assert all(resolve_controller(n).name == n for n in names)
 
@@ -157,3 +161,22 @@ def test_identify_cli_prints_the_friction_scale_for_a_device_with_less_friction(
     assert 0.35 < scale < 0.6 and f"observer_friction_scale {scale:.3f}" in text
     assert main(["identify", "--coulomb-scale", "0", "--out", str(out)]) == 2
     assert "friction scale" in capsys.readouterr().err
+
+
+def test_an_identified_scale_the_env_would_refuse_is_refused_before_any_episode():
+    with pytest.raises(DeltaInputError, match="observer_friction_scale on the identified device"):
+        with_identified_friction(resolve_controller(LAW), 2.5)
+
+
+def test_the_fitted_law_runs_on_the_dynamics_identified_on_its_device(tmp_path):
+    from delta_gym.control.dynamics_ff import FittedLawController
+
+    shipped = load_dynamics()
+    less = LumpedDynamics(shipped.platform_mass_kg, shipped.disk_inertia_kgm2, 0.5 * shipped.coulomb_nm, 0.0)
+    path = less.write(tmp_path / "dynamics.json", note="identified on a device with less friction")
+    assert FittedLawController(dynamics=str(path)).residual_law.dynamics == less
+    assert FittedLawController().residual_law.dynamics == shipped
+    assert (
+        FittedLawController(dynamics=less).residual_law.friction_gain
+        == FittedLawController().residual_law.friction_gain
+    )

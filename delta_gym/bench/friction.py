@@ -107,8 +107,9 @@ def identified_friction_scale(scale: float) -> float:
 def with_identified_friction(controller: Controller, scale: float) -> Controller:
     """A copy of ``controller`` whose friction models hold ``scale`` times the friction they held: its
     virtual force sensor's (its own ``observer_friction_scale``, a margin, kept in the product) and its
-    1 kHz law's, if the law feeds the identified friction forward. ``controller`` itself if it has
-    neither."""
+    1 kHz law's Coulomb friction, if the law feeds the identified friction forward (an
+    ``IdentifiedDynamicsLaw``). ``controller`` itself if it has neither. Refuses a sensor's scale over 2,
+    as the env does."""
     kwargs = controller_env_kwargs(controller)
     law = getattr(controller, "residual_law", None)
     feeds_friction = isinstance(law, IdentifiedDynamicsLaw)
@@ -116,12 +117,12 @@ def with_identified_friction(controller: Controller, scale: float) -> Controller
         return controller
     out = copy.copy(controller)
     if kwargs.get("observer"):
-        margin = float(kwargs.get("observer_friction_scale", 1.0))
-        out.env_kwargs = {**(getattr(controller, "env_kwargs", None) or {}), "observer_friction_scale": scale * margin}
+        held = scale * float(kwargs.get("observer_friction_scale", 1.0))
+        check_number(held, f"{controller.name}'s observer_friction_scale on the identified device", 0.0, 2.0)
+        out.env_kwargs = {**(getattr(controller, "env_kwargs", None) or {}), "observer_friction_scale": held}
     if feeds_friction:
         spec = law.spec()
-        spec["dynamics"]["coulomb_nm"] *= scale
-        spec["dynamics"]["viscous_nms"] *= scale
+        spec["dynamics"]["coulomb_nm"] *= scale  # the identified Coulomb friction; nothing else was scaled
         out.residual_law = make_residual_law(spec, law.params)
     return out
 
@@ -181,6 +182,9 @@ def letgo_by_friction(
             identified_friction_scale, scales, jobs, progress, stage="identify", label=lambda s: f"the device at x{s:g}"
         )
         identified = dict(zip(scales, got, strict=True))
+        for spec in controllers:  # a scale the env would refuse fails here, not in a worker
+            for s in scales:
+                with_identified_friction(resolve_controller(spec), identified[s])
     units = [_Unit(c, s, cfg, identified[s]) for c in controllers for s in scales]
     got = run_units(
         _run_unit, units, jobs, progress, stage="let-go by friction", label=lambda u: f"{u.controller} at x{u.scale:g}"

@@ -188,7 +188,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     scale = observer_friction_scale(result.dynamics)
     con.print(
         f"its Coulomb friction is x{scale:.3f} the shipped model's: run a controller without a force sensor on"
-        f" this device with observer_friction_scale {scale:.3f} (times any margin it was trained with)"
+        f" this device with observer_friction_scale {scale:.3f} (times any margin it was trained with), and a"
+        f" law that feeds the friction forward on this file (FittedLawController(dynamics='{path}'))"
     )
     return 0
 

@@ -83,7 +83,7 @@ def add_letgo_friction(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="identify each device's friction first (the firmware's identification, as on a real device) and"
         " give it to each controller's friction models: the virtual force sensor's, times the controller's own"
-        " margin, and a 1 kHz law's feed-forward",
+        " margin, and an identified-dynamics 1 kHz law's (the fitted law's) feed-forward",
     )
     add_trust(p)
     add_jobs(p)

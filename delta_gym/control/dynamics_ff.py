@@ -43,10 +43,19 @@ class FittedLawController(IdentifiedDynamicsController):
     """The structured residual fitted on the Mix world (``delta-gym fit-law``): a static compensator
     plus ``IdentifiedDynamicsLaw`` with the parameters of a law file (default: the shipped
     ``delta_gym/data/fitted_law.json``), run with the device-controller options it was fitted with
-    (the virtual force sensor, the contact gate, the soft boundary)."""
+    (the virtual force sensor, the contact gate, the soft boundary). ``dynamics`` (a ``LumpedDynamics``
+    or a file of ``delta-gym identify``; default: the shipped one) is the device's identified inertia and
+    friction, which the law feeds forward: identified on the device it runs on."""
 
-    def __init__(self, law_file: str | None = None, compensator: str = "analytic", name: str | None = None) -> None:
+    def __init__(
+        self,
+        law_file: str | None = None,
+        compensator: str = "analytic",
+        name: str | None = None,
+        dynamics: LumpedDynamics | str | None = None,
+    ) -> None:
         data = law_file_data(law_file)
-        super().__init__(compensator, name=name or f"{compensator}+fitted law (1 kHz, observer)", **data["law"])
+        name = name or f"{compensator}+fitted law (1 kHz, observer)"
+        super().__init__(compensator, dynamics, name=name, **data["law"])
         fitted_with = data.get("env_kwargs") or {}
         self.env_kwargs = {k: fitted_with[k] for k in CONTROLLER_ENV_KEYS if k in fitted_with}

@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from delta_gym.training.hyperparams_file import (
     load_hyperparams,
     named_objects,
 )
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.logger import Logger
 
 __all__ = [
     "EVAL_SEED_BASE",
@@ -141,7 +144,7 @@ class Setup:
         return env
 
 
-def folderless_logger(verbose: int = 0):
+def folderless_logger(verbose: int = 0) -> Logger:
     """An SB3 logger that writes to stdout when ``verbose``, and to no folder: without one, SB3 makes
     an empty ``SB3-<date>`` folder in the temporary directory at every ``learn``."""
     from stable_baselines3.common.logger import HumanOutputFormat, Logger
