@@ -29,7 +29,8 @@ TINY = ["--env-kwargs", "episode_s:0.5", "-params", "learning_starts:50", "buffe
 
 
 def _zoo(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    # rl-zoo3's trials log with SB3's default logger, which makes a folder per trial: keep them here
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "SB3_LOGDIR": str(cwd / "sb3_logs")}
     proc = subprocess.run([sys.executable, "-m", *args], cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return proc
