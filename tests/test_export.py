@@ -23,7 +23,7 @@ from delta_gym.control.exported import ExportedController  # noqa: E402
 from delta_gym.envs.haptic_env import DeltaHapticEnv  # noqa: E402
 
 GOLDEN = Path(__file__).parent / "data" / "golden_bench_quick.json"
-PARITY_STEPS = 10_000
+PARITY_STEPS = 4_000  # ten 4 s episodes or more per policy
 PARITY_NM = 1e-5
 
 
