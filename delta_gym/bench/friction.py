@@ -33,9 +33,11 @@ from delta_gym.control.exported import ExportedController
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError, check_number
+from delta_gym.firmware import identification
 from delta_gym.firmware.controller_file import is_controller_folder
 from delta_gym.firmware.dynamics_law import IdentifiedDynamicsLaw, make_residual_law
-from delta_gym.firmware.identification import identify, observer_friction_scale
+from delta_gym.firmware.identification import IDENTIFICATION_SEED, IdentificationResult, observer_friction_scale
+from delta_gym.firmware.observer import MAX_FRICTION_SCALE
 from delta_gym.progress import ProgressHook
 
 #: The let-go guard (mm/s): a released handle moving slower is left where it came to rest.
@@ -93,23 +95,34 @@ def resolve_controller(spec: str) -> Controller:
     return ctrl
 
 
-def identified_friction_scale(scale: float) -> float:
-    """The ``observer_friction_scale`` identified on the simulated device whose Coulomb friction is
-    ``scale`` times the nominal one: the firmware's identification (its excitation seed and length),
-    the identified Coulomb friction over the shipped model's."""
+def identify_scaled_device(
+    scale: float,
+    duration_s: float = 20.0,
+    seed: int = IDENTIFICATION_SEED,
+    calibration: str | None = None,
+    progress: ProgressHook | None = None,
+) -> IdentificationResult:
+    """The firmware's identification on the simulated device whose Coulomb friction is ``scale`` times
+    the nominal one."""
     sim = DeltaSim(drive=scaled_coulomb(DriveParams(), scale))
     try:
-        return observer_friction_scale(identify(sim, sim.drive).dynamics)
+        return identification.identify(sim, sim.drive, duration_s, seed, calibration, progress)
     finally:
         sim.close()
+
+
+def identified_friction_scale(scale: float) -> float:
+    """The ``observer_friction_scale`` identified on that device (``identify_scaled_device``, its
+    default excitation): the identified Coulomb friction over the shipped model's."""
+    return observer_friction_scale(identify_scaled_device(scale).dynamics)
 
 
 def with_identified_friction(controller: Controller, scale: float) -> Controller:
     """A copy of ``controller`` whose friction models hold ``scale`` times the friction they held: its
     virtual force sensor's (its own ``observer_friction_scale``, a margin, kept in the product) and its
     1 kHz law's Coulomb friction, if the law feeds the identified friction forward (an
-    ``IdentifiedDynamicsLaw``). ``controller`` itself if it has neither. Refuses a sensor's scale over 2,
-    as the env does."""
+    ``IdentifiedDynamicsLaw``). ``controller`` itself if it has neither. Refuses a sensor's scale over
+    ``MAX_FRICTION_SCALE``, as the env does."""
     kwargs = controller_env_kwargs(controller)
     law = getattr(controller, "residual_law", None)
     feeds_friction = isinstance(law, IdentifiedDynamicsLaw)
@@ -118,7 +131,9 @@ def with_identified_friction(controller: Controller, scale: float) -> Controller
     out = copy.copy(controller)
     if kwargs.get("observer"):
         held = scale * float(kwargs.get("observer_friction_scale", 1.0))
-        check_number(held, f"{controller.name}'s observer_friction_scale on the identified device", 0.0, 2.0)
+        check_number(
+            held, f"{controller.name}'s observer_friction_scale on the identified device", 0.0, MAX_FRICTION_SCALE
+        )
         out.env_kwargs = {**(getattr(controller, "env_kwargs", None) or {}), "observer_friction_scale": held}
     if feeds_friction:
         spec = law.spec()

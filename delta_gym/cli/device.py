@@ -168,19 +168,13 @@ def cmd_identify(args: argparse.Namespace) -> int:
     path = check_output_file(Path(args.out) if args.out else DEFAULT_OUT_ROOT / "identify" / "dynamics.json", "--out")
     if not args.duration > 0:
         raise DeltaInputError(f"--duration must be > 0 seconds, got {args.duration:g}")
-    from delta_gym.bench.friction import scaled_coulomb
-    from delta_gym.device.drive import DriveParams
-    from delta_gym.device.sim import DeltaSim
-    from delta_gym.firmware.identification import identify, observer_friction_scale
+    from delta_gym.bench.friction import identify_scaled_device
+    from delta_gym.firmware.identification import observer_friction_scale
     from delta_gym.report.console import console, rich_progress
     from delta_gym.report.identification import identification_table
 
-    sim = DeltaSim(drive=scaled_coulomb(DriveParams(), args.coulomb_scale))
-    try:
-        with rich_progress(not args.no_progress) as progress:
-            result = identify(sim, sim.drive, args.duration, args.seed, calibration=args.calibration, progress=progress)
-    finally:
-        sim.close()
+    with rich_progress(not args.no_progress) as progress:
+        result = identify_scaled_device(args.coulomb_scale, args.duration, args.seed, args.calibration, progress)
     path = result.write(path)
     con = console()
     con.print(identification_table(result))

@@ -54,7 +54,7 @@ from delta_gym.firmware.dither import Dither, as_dither
 from delta_gym.firmware.dynamics_law import make_residual_law
 from delta_gym.firmware.force_feedback import check_action_mode, law_gain_scales
 from delta_gym.firmware.gate import ContactGate, HandGate, OscillationGate, as_gate, as_hand_gate, as_oscillation_gate
-from delta_gym.firmware.observer import identified_observer
+from delta_gym.firmware.observer import MAX_FRICTION_SCALE, identified_observer
 from delta_gym.firmware.safety import SoftBoundary, as_boundary
 from delta_gym.firmware.servo import ACCEL_CUTOFF_HZ, VELOCITY_CUTOFF_HZ, ResidualLaw, ServoLoop
 from delta_gym.model.config import as_config, as_kwargs
@@ -211,7 +211,7 @@ class DeltaHapticEnv(gym.Env):
         self.task = _make_task(task, params, task_kwargs)
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         self.randomization = as_randomization(randomize)
-        friction_scale = check_number(observer_friction_scale, "observer_friction_scale", 0.0, 2.0)
+        friction_scale = check_number(observer_friction_scale, "observer_friction_scale", 0.0, MAX_FRICTION_SCALE)
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
         oscillation = as_oscillation_gate(oscillation_gate)

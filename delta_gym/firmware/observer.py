@@ -29,6 +29,8 @@ from delta_gym.model.kinematics import jacobian_inv_t_product_floats, make_fk_fl
 from delta_gym.model.params import DeltaParams
 from delta_gym.model.statics import GravityCompensator
 
+#: The largest ``observer_friction_scale``: twice the identified friction.
+MAX_FRICTION_SCALE = 2.0
 #: Random-walk intensity of the acceleration disturbance (rad/s^3 per sqrt(Hz)): sets the bandwidth.
 DISTURBANCE_NOISE = 10.0
 #: Process noise on the joint speed (rad/s^2 per sqrt(Hz)): unmodelled friction and inertia.
