@@ -8,8 +8,15 @@ import numpy as np
 import pytest
 
 from delta_gym.bench import stats
-from delta_gym.bench.compensation import BenchConfig, run_compensation_benchmark, section_names, shipped_policies
+from delta_gym.bench.compensation import (
+    BenchConfig,
+    evaluate_controller,
+    run_compensation_benchmark,
+    section_names,
+    shipped_policies,
+)
 from delta_gym.bench.parallel import check_jobs, run_units
+from delta_gym.control.base import StaticController
 from delta_gym.errors import DeltaInputError
 
 
@@ -44,9 +51,9 @@ def test_benchmark_json_is_identical_for_one_and_two_jobs():
 
 
 def test_every_metric_has_an_interval_that_contains_it():
-    res = run_compensation_benchmark(
-        dataclasses.replace(BenchConfig.quick(), episodes=3, zwidth=None, extended=False), policy_only=False, jobs=1
-    )[1]  # analytic
+    """The analytic row: the sections a benchmark row is assembled from, run in this process."""
+    cfg = dataclasses.replace(BenchConfig.quick(), episodes=3, zwidth=None, extended=False)
+    res = evaluate_controller(StaticController("analytic", "analytic"), cfg)
     metrics = [k for k, v in res.items() if isinstance(v, float | int) and k not in ("force_sensor", "neural_network")]
     assert set(res["ci95"]) == set(metrics)
     for k in metrics:
