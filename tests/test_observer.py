@@ -124,3 +124,40 @@ def test_the_observers_friction_model_takes_a_margin():
     for bad in (-0.1, 2.5, float("nan")):
         with pytest.raises(DeltaInputError, match="observer_friction_scale"):
             DeltaHapticEnv(observer=True, observer_friction_scale=bad)
+
+
+def test_the_observer_is_identified_on_each_drawn_device():
+    """``observer_per_device``: the virtual force sensor's Coulomb friction follows the device drawn at
+    each reset (the drawn joint friction over the nominal, times the margin); its viscous part does not."""
+    from delta_gym.envs.haptic_env import DeltaHapticEnv
+    from delta_gym.envs.randomization import identified_coulomb_scale
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.model.dynamics import load_dynamics
+
+    ident = load_dynamics()
+    nominal = DriveParams()
+    ranges = {"motor_coulomb_nm": (0.5, 1.1), "bearing_coulomb_nm": (0.5, 1.1)}
+    env = DeltaHapticEnv(observer=True, observer_per_device=True, observer_friction_scale=0.8, randomize=ranges)
+    plain = DeltaHapticEnv(observer=True, randomize=ranges)
+    try:
+        seen = []
+        for seed in range(3):
+            _, info = env.reset(seed=seed)
+            plain.reset(seed=seed)
+            d = info["dynamics"]
+            drawn = nominal.replace(motor_coulomb_nm=d["motor_coulomb_nm"] * nominal.motor_coulomb_nm).replace(
+                bearing_coulomb_nm=d["bearing_coulomb_nm"] * nominal.bearing_coulomb_nm
+            )
+            scale = identified_coulomb_scale(drawn, nominal)
+            assert 0.5 <= scale <= 1.1 and scale == pytest.approx(identified_coulomb_scale(env.sim.drive, nominal))
+            f = env.servo.observer.friction
+            assert f.coulomb_nm == pytest.approx(0.8 * scale * ident.coulomb_nm, rel=1e-12)
+            assert f.viscous_nms == pytest.approx(0.8 * ident.viscous_nms, rel=1e-12)
+            assert plain.servo.observer.friction.coulomb_nm == ident.coulomb_nm  # off: the shipped model
+            seen.append(scale)
+        assert len(set(seen)) == 3
+    finally:
+        env.close()
+        plain.close()
+    with pytest.raises(DeltaInputError, match="observer_per_device"):
+        DeltaHapticEnv(observer=True, observer_per_device="yes")

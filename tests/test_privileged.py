@@ -243,6 +243,7 @@ def test_recipe_on_the_command_line(capsys):
         "sensorless-feedback",
         "sensorless-feedback-robust",
         "sensorless-feedback-friction",
+        "sensorless-feedback-devices",
         "sensorless-gain",
         "forcesensor-asymmetric",
         "forcesensor-feedback",

@@ -20,8 +20,6 @@ hand feels is what the reward scores.
 from __future__ import annotations
 
 import math
-import os
-import sys
 from collections.abc import Mapping
 from typing import Any
 
@@ -34,8 +32,8 @@ from delta_gym.device.drive import DriveParams
 from delta_gym.device.force_sensor import ForceSensor, ForceSensorModel, as_force_sensor_model
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.observation import ObservationLayout
-from delta_gym.envs.randomization import as_randomization, randomize_dynamics
-from delta_gym.envs.rendering import EpisodeRenderer
+from delta_gym.envs.randomization import as_randomization, identified_coulomb_scale, randomize_dynamics
+from delta_gym.envs.rendering import EpisodeRenderer, check_render_size, display_available
 from delta_gym.envs.reward import Reward, workspace_failure
 from delta_gym.errors import (
     ClosedError,
@@ -45,7 +43,6 @@ from delta_gym.errors import (
     UnreachablePoseError,
     as_float_array,
     check_choice,
-    check_int,
     check_nonnegative,
     check_number,
     check_positive,
@@ -99,6 +96,9 @@ class DeltaHapticEnv(gym.Env):
             assumes (1: all of it). A model with more friction than the device has reads the excess as a
             hand pushing along the motion, which observer feedback follows: under 1 is a margin for a
             device whose friction falls.
+        observer_per_device: with ``randomize``, identify each drawn device's friction for the virtual
+            force sensor, as ``delta-gym identify`` on that device would (its Coulomb friction follows
+            the drawn joint friction, ``identified_coulomb_scale``, times ``observer_friction_scale``).
         operator: False releases the handle (no hand force): for drift measurements. A task's episode
             may also let go mid-episode (``Episode.release_s``) and bring its own operator
             (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
@@ -155,6 +155,7 @@ class DeltaHapticEnv(gym.Env):
         force_sensor_model: str | dict | ForceSensorModel | None = None,
         observer: bool = False,
         observer_friction_scale: float = 1.0,
+        observer_per_device: bool = False,
         operator: bool = True,
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
@@ -185,7 +186,7 @@ class DeltaHapticEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise DeltaInputError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         gui = render_mode == "human"
-        if gui and not _display_available():
+        if gui and not display_available():
             # pybullet.connect(GUI) without an X server exits the interpreter: run headless instead
             # (so that Gymnasium's check_env, which makes every declared render mode, passes).
             gym.logger.warn("render_mode='human' needs a display (DISPLAY is unset): running without a window")
@@ -194,6 +195,7 @@ class DeltaHapticEnv(gym.Env):
             ("force_sensor", force_sensor),
             ("operator", operator),
             ("observer", observer),
+            ("observer_per_device", observer_per_device),
         )
         for name, flag in flags:
             if not isinstance(flag, bool | np.bool_):
@@ -201,7 +203,7 @@ class DeltaHapticEnv(gym.Env):
         params = as_config(params, DeltaParams, "params")
         drive = as_config(drive, DriveParams, "drive") if drive is not None else None
         arm = as_config(arm, ArmParams, "arm")
-        self.render_size = _render_size(render_size)
+        self.render_size = check_render_size(render_size)
         self.episode_s = check_number(episode_s, "episode_s", 1.0 / control_hz, MAX_EPISODE_S)
         #: Control steps per episode, after which ``step`` reports ``truncated=True``.
         self.max_episode_steps = max(1, int(round(self.episode_s * control_hz)))
@@ -232,7 +234,7 @@ class DeltaHapticEnv(gym.Env):
         self.render_mode = render_mode
         # This instance's modes: without a display "human" cannot open a window, so it is not offered
         # (Gymnasium's check_env makes every mode listed here).
-        headless = not _display_available() and render_mode != "human"
+        headless = not display_available() and render_mode != "human"
         modes = ["rgb_array"] if headless else self.metadata["render_modes"]
         self.metadata = {**self.metadata, "render_modes": list(modes), "render_fps": int(round(control_hz))}
         self.params = params
@@ -242,6 +244,7 @@ class DeltaHapticEnv(gym.Env):
         self.force_sensor = bool(force_sensor)
         self.sensor = ForceSensor(as_force_sensor_model(force_sensor_model), 1.0 / physics_hz)
         self.observer = bool(observer)
+        self.observer_per_device = bool(observer_per_device)
         self.operator = bool(operator)
         self.nominal_drive = drive if drive is not None else DriveParams()
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
@@ -323,6 +326,8 @@ class DeltaHapticEnv(gym.Env):
         rng = self.np_random
         if self.randomize:
             self._dynamics = randomize_dynamics(self.sim, self.nominal_drive, rng, self.randomization)
+            if self.observer and self.observer_per_device:
+                self.servo.observer.set_coulomb_scale(identified_coulomb_scale(self.sim.drive, self.nominal_drive))
         episode = self.task.sample(rng, self.episode_s)
         self._episode = episode
         self._world_active = isinstance(episode.world, VirtualWall)
@@ -469,20 +474,6 @@ class DeltaHapticEnv(gym.Env):
         if getattr(self, "sim", None) is not None:
             self.sim.close()
         self._closed = True
-
-
-def _render_size(size: object) -> tuple[int, int]:
-    """(width, height) in pixels, each in [1, 4096]."""
-    try:
-        w, h = size  # type: ignore[misc]
-    except (TypeError, ValueError):
-        raise DeltaInputError(f"render_size must be a pair (width, height) of pixels, got {size!r}") from None
-    return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
-
-
-def _display_available() -> bool:
-    """False on Linux without an X display (PyBullet's GUI would exit the interpreter)."""
-    return not (sys.platform.startswith("linux") and not os.environ.get("DISPLAY"))
 
 
 def _make_task(task: str | Task, params: DeltaParams, task_kwargs: dict | str | None) -> Task:

@@ -68,3 +68,9 @@ def randomize_dynamics(
     drive = nominal.replace(**{k: getattr(nominal, k) * v for k, v in draws.items() if hasattr(nominal, k)})
     sim.set_dynamics(drive, *(draws.get(k, 1.0) for k in _MASS_KEYS))
     return draws
+
+
+def identified_coulomb_scale(drive: DriveParams, nominal: DriveParams) -> float:
+    """The drawn device's joint Coulomb friction (motor and bearing) over the nominal device's: what
+    identifying its friction finds, as a share of the shipped identified model's."""
+    return drive.joint_coulomb_nm / nominal.joint_coulomb_nm if nominal.joint_coulomb_nm > 0 else 1.0

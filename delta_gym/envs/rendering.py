@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+import sys
+
 import numpy as np
 
 from delta_gym.device.bullet import pb
 from delta_gym.device.sim import DeltaSim
+from delta_gym.errors import DeltaInputError, check_int
 
 #: Where the hand is drawn relative to the point it holds (the end of the handle), m.
 HAND_VISUAL_OFFSET_M = np.array([0.08, 0.0, 0.0])
@@ -64,3 +68,17 @@ class EpisodeRenderer:
         proj = pb.computeProjectionMatrixFOV(fov=50, aspect=w / h, nearVal=0.05, farVal=3.0, physicsClientId=cid)
         img = pb.getCameraImage(w, h, view, proj, renderer=pb.ER_TINY_RENDERER, physicsClientId=cid)
         return np.reshape(np.asarray(img[2], dtype=np.uint8), (h, w, 4))[:, :, :3].copy()
+
+
+def check_render_size(size: object) -> tuple[int, int]:
+    """(width, height) in pixels, each in [1, 4096]."""
+    try:
+        w, h = size  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise DeltaInputError(f"render_size must be a pair (width, height) of pixels, got {size!r}") from None
+    return check_int(w, "render_size[0]", 1, 4096), check_int(h, "render_size[1]", 1, 4096)
+
+
+def display_available() -> bool:
+    """False on Linux without an X display (PyBullet's GUI would exit the interpreter)."""
+    return not (sys.platform.startswith("linux") and not os.environ.get("DISPLAY"))

@@ -24,6 +24,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from delta_gym.errors import check_number
 from delta_gym.model.dynamics import LumpedDynamics, load_dynamics, mass_matrix
 from delta_gym.model.kinematics import jacobian_inv_t_product_floats, make_fk_floats
 from delta_gym.model.params import DeltaParams
@@ -84,6 +85,7 @@ class ForceObserver:
         self.params = params
         self.gravity = gravity
         self.friction = friction
+        self._friction0 = friction
         self.rotor_inertia_kgm2 = float(rotor_inertia_kgm2)
         self.torque_limit_nm = float(torque_limit_nm)
         self.dt_s = float(dt_s)
@@ -102,6 +104,12 @@ class ForceObserver:
         self._g = tuple(float(v) for v in self.gravity.torque(alpha))
         ca, sa = tuple(math.cos(a) for a in alpha), tuple(math.sin(a) for a in alpha)
         self._pose = (ca, sa, self._fk(*ca, *sa)[:3])
+
+    def set_coulomb_scale(self, scale: float) -> None:
+        """Hold ``scale`` times the Coulomb friction the observer was built with: a device's
+        friction identified again (on another unit, or after wear)."""
+        scale = check_number(scale, "coulomb scale", 0.0, MAX_FRICTION_SCALE)
+        self.friction = replace(self._friction0, coulomb_nm=scale * self._friction0.coulomb_nm)
 
     def reset(self, alpha) -> None:
         """At rest at the encoder angles ``alpha``, no external torque."""

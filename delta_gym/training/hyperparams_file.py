@@ -34,6 +34,7 @@ RECIPES = {
     "sensorless-feedback": ("sac", "sac_sensorless_feedback"),
     "sensorless-feedback-robust": ("sac", "sac_sensorless_feedback_robust"),
     "sensorless-feedback-friction": ("sac", "sac_sensorless_feedback_friction"),
+    "sensorless-feedback-devices": ("sac", "sac_sensorless_feedback_devices"),
     "sensorless-gain": ("sac", "sac_sensorless_gain"),
 }
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
