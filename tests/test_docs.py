@@ -1,5 +1,7 @@
 """The documentation site: every page's Python examples run, and the site builds with warnings as errors."""
 
+import importlib
+import os
 from pathlib import Path
 
 import pytest
@@ -26,9 +28,8 @@ def test_docs_python_examples_run(page):
 @pytest.mark.filterwarnings("ignore::DeprecationWarning", "ignore::PendingDeprecationWarning")
 def test_docs_build_without_warnings(tmp_path):
     """``sphinx-build -W --keep-going -b html docs OUT``: offline, generated env tables and API reference."""
-    build = pytest.importorskip("sphinx.cmd.build")
-    pytest.importorskip("myst_parser")
-    pytest.importorskip("furo")
+    load = importlib.import_module if os.environ.get("DELTA_GYM_REQUIRE_DOCS") == "1" else pytest.importorskip
+    build, _, _ = (load(name) for name in ("sphinx.cmd.build", "myst_parser", "furo"))  # CI requires them
     status = build.build_main(
         ["-W", "--keep-going", "-b", "html", "-q", "-d", str(tmp_path / "doctrees"), str(DOCS), str(tmp_path / "html")]
     )

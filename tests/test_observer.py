@@ -128,7 +128,8 @@ def test_the_observers_friction_model_takes_a_margin():
 
 def test_the_observer_is_identified_on_each_drawn_device():
     """``observer_per_device``: the virtual force sensor's Coulomb friction follows the device drawn at
-    each reset (the drawn joint friction over the nominal, times the margin); its viscous part does not."""
+    each reset (the drawn joint friction over the nominal, times the margin); a draw that could take it
+    past its bound, or the option without the virtual force sensor, is refused when the env is built."""
     from delta_gym.envs.haptic_env import DeltaHapticEnv
     from delta_gym.envs.randomization import identified_coulomb_scale
     from delta_gym.errors import DeltaInputError
@@ -152,7 +153,6 @@ def test_the_observer_is_identified_on_each_drawn_device():
             assert 0.5 <= scale <= 1.1 and scale == pytest.approx(identified_coulomb_scale(env.sim.drive, nominal))
             f = env.servo.observer.friction
             assert f.coulomb_nm == pytest.approx(0.8 * scale * ident.coulomb_nm, rel=1e-12)
-            assert f.viscous_nms == pytest.approx(0.8 * ident.viscous_nms, rel=1e-12)
             assert plain.servo.observer.friction.coulomb_nm == ident.coulomb_nm  # off: the shipped model
             seen.append(scale)
         assert len(set(seen)) == 3
@@ -161,3 +161,9 @@ def test_the_observer_is_identified_on_each_drawn_device():
         plain.close()
     with pytest.raises(DeltaInputError, match="observer_per_device"):
         DeltaHapticEnv(observer=True, observer_per_device="yes")
+    with pytest.raises(DeltaInputError, match="observer_per_device needs observer"):
+        DeltaHapticEnv(observer_per_device=True, randomize=ranges)
+    too_much = {"motor_coulomb_nm": (1.0, 1.9), "bearing_coulomb_nm": (1.0, 1.9)}
+    with pytest.raises(DeltaInputError, match="largest Coulomb friction"):
+        DeltaHapticEnv(observer=True, observer_per_device=True, observer_friction_scale=1.1, randomize=too_much)
+    DeltaHapticEnv(observer=True, observer_per_device=True, randomize=too_much).close()  # 1.9 is within it

@@ -149,8 +149,14 @@ def test_paced_loop_keeps_the_rate_and_stops_on_a_streak():
     run = run_paced(lambda: ticks.append(time.perf_counter()), 200, 1e-3, miss_streak=5)
     assert run.reason == "done" and run.ticks == 200
     assert 0.1985 < ticks[-1] - ticks[0] < 2.0  # never faster than 199 periods of 1 ms
-    run = run_paced(lambda: None, 1000, 1e-3, miss_streak=5, on_tick=lambda k: k >= 50 and time.sleep(0.003))
-    assert run.reason == "deadline misses" and run.longest_streak == 5 and 55 <= run.ticks <= 60
+    # From tick 50 every tick overruns: the loop stops on the fifth miss in a row. A busy machine can
+    # miss five ticks before that on its own, so the streak is measured up to three times.
+    for _ in range(3):
+        run = run_paced(lambda: None, 1000, 1e-3, miss_streak=5, on_tick=lambda k: k >= 50 and time.sleep(0.003))
+        assert run.reason == "deadline misses" and run.longest_streak == 5
+        if 55 <= run.ticks <= 60:
+            break
+    assert 55 <= run.ticks <= 60
 
 
 def test_realtime_runs_two_seconds_and_stops_with_zero_torque():

@@ -32,7 +32,12 @@ from delta_gym.device.drive import DriveParams
 from delta_gym.device.force_sensor import ForceSensor, ForceSensorModel, as_force_sensor_model
 from delta_gym.device.sim import DeltaSim, SolverSettings
 from delta_gym.envs.observation import ObservationLayout
-from delta_gym.envs.randomization import as_randomization, identified_coulomb_scale, randomize_dynamics
+from delta_gym.envs.randomization import (
+    as_randomization,
+    check_observer_per_device,
+    identified_coulomb_scale,
+    randomize_dynamics,
+)
 from delta_gym.envs.rendering import EpisodeRenderer, check_render_size, display_available
 from delta_gym.envs.reward import Reward, workspace_failure
 from delta_gym.errors import (
@@ -96,9 +101,9 @@ class DeltaHapticEnv(gym.Env):
             assumes (1: all of it). A model with more friction than the device has reads the excess as a
             hand pushing along the motion, which observer feedback follows: under 1 is a margin for a
             device whose friction falls.
-        observer_per_device: with ``randomize``, identify each drawn device's friction for the virtual
-            force sensor, as ``delta-gym identify`` on that device would (its Coulomb friction follows
-            the drawn joint friction, ``identified_coulomb_scale``, times ``observer_friction_scale``).
+        observer_per_device: the virtual force sensor's Coulomb friction follows each device
+            ``randomize`` draws (``identified_coulomb_scale``, times ``observer_friction_scale``), as if
+            identified on it; on the nominal device it changes nothing. Needs ``observer=True``.
         operator: False releases the handle (no hand force): for drift measurements. A task's episode
             may also let go mid-episode (``Episode.release_s``) and bring its own operator
             (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
@@ -214,6 +219,8 @@ class DeltaHapticEnv(gym.Env):
         compensator_obj = make_compensator(compensator, params, calibration)  # before any physics client
         self.randomization = as_randomization(randomize)
         friction_scale = check_number(observer_friction_scale, "observer_friction_scale", 0.0, MAX_FRICTION_SCALE)
+        if observer_per_device:
+            check_observer_per_device(self.randomization, drive or DriveParams(), friction_scale, bool(observer))
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
         oscillation = as_oscillation_gate(oscillation_gate)

@@ -9,6 +9,7 @@ import numpy as np
 from delta_gym.device.drive import DriveParams
 from delta_gym.device.sim import DeltaSim
 from delta_gym.errors import DeltaInputError, check_number
+from delta_gym.firmware.observer import MAX_FRICTION_SCALE
 
 #: Ranges as (low, high) multipliers of the nominal value, drawn uniformly per episode from the
 #: env's generator. Keys are ``DriveParams`` fields or the three mass groups of ``DeltaSim.set_dynamics``.
@@ -71,6 +72,25 @@ def randomize_dynamics(
 
 
 def identified_coulomb_scale(drive: DriveParams, nominal: DriveParams) -> float:
-    """The drawn device's joint Coulomb friction (motor and bearing) over the nominal device's: what
-    identifying its friction finds, as a share of the shipped identified model's."""
+    """The drawn device's joint Coulomb friction (motor and bearing) over the nominal device's, exactly:
+    what identifying its friction finds (``delta-gym identify`` finds it within 0.04, low at low
+    friction), as a share of the shipped identified model's."""
     return drive.joint_coulomb_nm / nominal.joint_coulomb_nm if nominal.joint_coulomb_nm > 0 else 1.0
+
+
+def check_observer_per_device(
+    ranges: Mapping[str, tuple[float, float]] | None, nominal: DriveParams, margin: float, observer: bool
+) -> None:
+    """The env's ``observer_per_device`` checks: it needs the virtual force sensor, and the most friction
+    a draw can give it (the ranges' tops, times ``margin``) stays within its bound."""
+    if not observer:
+        raise DeltaInputError("observer_per_device needs observer=True (it sets the virtual force sensor's friction)")
+    if ranges is None:
+        return  # the nominal device: the shipped identified friction, as without the option
+    top = {k: ranges[k][1] * getattr(nominal, k) for k in ("motor_coulomb_nm", "bearing_coulomb_nm") if k in ranges}
+    check_number(
+        margin * identified_coulomb_scale(nominal.replace(**top), nominal),
+        "observer_friction_scale times the largest Coulomb friction randomize draws (observer_per_device)",
+        0.0,
+        MAX_FRICTION_SCALE,
+    )
