@@ -167,3 +167,10 @@ def test_the_observer_is_identified_on_each_drawn_device():
     with pytest.raises(DeltaInputError, match="largest Coulomb friction"):
         DeltaHapticEnv(observer=True, observer_per_device=True, observer_friction_scale=1.1, randomize=too_much)
     DeltaHapticEnv(observer=True, observer_per_device=True, randomize=too_much).close()  # 1.9 is within it
+    with pytest.raises(DeltaInputError, match="largest Coulomb friction"):  # 2.5 is not, whatever the margin
+        DeltaHapticEnv(
+            observer=True,
+            observer_per_device=True,
+            observer_friction_scale=0.5,
+            randomize={"motor_coulomb_nm": (1.0, 2.5), "bearing_coulomb_nm": (1.0, 2.5)},
+        )

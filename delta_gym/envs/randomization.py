@@ -88,9 +88,9 @@ def check_observer_per_device(
     if ranges is None:
         return  # the nominal device: the shipped identified friction, as without the option
     top = {k: ranges[k][1] * getattr(nominal, k) for k in ("motor_coulomb_nm", "bearing_coulomb_nm") if k in ranges}
-    check_number(
-        margin * identified_coulomb_scale(nominal.replace(**top), nominal),
-        "observer_friction_scale times the largest Coulomb friction randomize draws (observer_per_device)",
+    check_number(  # the drawn scale, and that times the margin, stay within the virtual force sensor's bound
+        max(1.0, margin) * identified_coulomb_scale(nominal.replace(**top), nominal),
+        "the largest Coulomb friction randomize draws, times observer_friction_scale if over 1 (observer_per_device)",
         0.0,
         MAX_FRICTION_SCALE,
     )
