@@ -207,6 +207,7 @@ class DeltaHapticEnv(gym.Env):
                 raise DeltaInputError(f"{name} must be True or False, got {flag!r}")
         params = as_config(params, DeltaParams, "params")
         drive = as_config(drive, DriveParams, "drive") if drive is not None else None
+        self.nominal_drive = drive if drive is not None else DriveParams()
         arm = as_config(arm, ArmParams, "arm")
         self.render_size = check_render_size(render_size)
         self.episode_s = check_number(episode_s, "episode_s", 1.0 / control_hz, MAX_EPISODE_S)
@@ -220,7 +221,7 @@ class DeltaHapticEnv(gym.Env):
         self.randomization = as_randomization(randomize)
         friction_scale = check_number(observer_friction_scale, "observer_friction_scale", 0.0, MAX_FRICTION_SCALE)
         if observer_per_device:
-            check_observer_per_device(self.randomization, drive or DriveParams(), friction_scale, bool(observer))
+            check_observer_per_device(self.randomization, self.nominal_drive, friction_scale, bool(observer))
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
         oscillation = as_oscillation_gate(oscillation_gate)
@@ -253,7 +254,6 @@ class DeltaHapticEnv(gym.Env):
         self.observer = bool(observer)
         self.observer_per_device = bool(observer_per_device)
         self.operator = bool(operator)
-        self.nominal_drive = drive if drive is not None else DriveParams()
         self.compensator_name = compensator if isinstance(compensator, str) else "custom"
         self._closed = False
         self.sim = DeltaSim(params, self.nominal_drive, physics_hz, gui=gui, solver=solver, mechanism=mechanism)
@@ -333,7 +333,7 @@ class DeltaHapticEnv(gym.Env):
         rng = self.np_random
         if self.randomize:
             self._dynamics = randomize_dynamics(self.sim, self.nominal_drive, rng, self.randomization)
-            if self.observer and self.observer_per_device:
+            if self.observer_per_device:  # refused at construction without the observer
                 self.servo.observer.set_coulomb_scale(identified_coulomb_scale(self.sim.drive, self.nominal_drive))
         episode = self.task.sample(rng, self.episode_s)
         self._episode = episode
