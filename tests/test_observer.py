@@ -126,6 +126,44 @@ def test_the_observers_friction_model_takes_a_margin():
             DeltaHapticEnv(observer=True, observer_friction_scale=bad)
 
 
+def test_the_observation_can_carry_the_identified_friction():
+    """``observe_friction``: the observation ends with the virtual force sensor's friction model
+    (Coulomb, viscous, 0), which follows each drawn device under ``observer_per_device`` and the
+    identified scale of a deployed one; the field is refused without the virtual force sensor."""
+    from delta_gym.envs.haptic_env import DeltaHapticEnv
+    from delta_gym.envs.observation import ObservationLayout
+    from delta_gym.errors import DeltaInputError
+    from delta_gym.model.dynamics import load_dynamics
+
+    ident = load_dynamics()
+    ranges = {"motor_coulomb_nm": (0.5, 1.1), "bearing_coulomb_nm": (0.5, 1.1)}
+    env = DeltaHapticEnv(observer=True, observer_per_device=True, observe_friction=True, randomize=ranges)
+    deployed = DeltaHapticEnv(observer=True, observe_friction=True, observer_friction_scale=0.6)
+    try:
+        assert env.layout.names[-1] == "friction_model" and env.layout.size == 30
+        seen = set()
+        for seed in range(3):
+            obs, _ = env.reset(seed=seed)
+            for _ in range(3):
+                field = env.layout.decode(obs)["friction_model"]
+                friction = env.servo.observer.friction
+                assert field == pytest.approx([friction.coulomb_nm, friction.viscous_nms, 0.0], rel=1e-6)
+                obs, *_ = env.step(np.zeros(3, dtype=np.float32))
+            seen.add(round(float(field[0]), 6))
+        assert len(seen) == 3
+        obs, _ = deployed.reset(seed=0)
+        assert deployed.layout.decode(obs)["friction_model"][0] == pytest.approx(0.6 * ident.coulomb_nm, rel=1e-6)
+    finally:
+        env.close()
+        deployed.close()
+    with pytest.raises(DeltaInputError, match="observe_friction needs observer"):
+        DeltaHapticEnv(observe_friction=True)
+    with pytest.raises(DeltaInputError, match="observe_friction"):
+        DeltaHapticEnv(observer=True, observe_friction=1)
+    with pytest.raises(DeltaInputError, match="virtual force sensor"):
+        ObservationLayout(1.0, friction=True)
+
+
 def test_the_observer_is_identified_on_each_drawn_device():
     """``observer_per_device``: the virtual force sensor's Coulomb friction follows the device drawn at
     each reset (the drawn joint friction over the nominal, times the margin); a draw that could take it

@@ -244,6 +244,7 @@ def test_recipe_on_the_command_line(capsys):
         "sensorless-feedback-robust",
         "sensorless-feedback-friction",
         "sensorless-feedback-devices",
+        "sensorless-feedback-devices-aware",
         "sensorless-gain",
         "forcesensor-asymmetric",
         "forcesensor-feedback",

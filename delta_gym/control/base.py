@@ -49,6 +49,7 @@ class Controller(Protocol):
 CONTROLLER_ENV_KEYS = (
     "observer",
     "observer_friction_scale",
+    "observe_friction",
     "force_sensor_model",
     "contact_gate",
     "soft_boundary",

@@ -104,6 +104,8 @@ class DeltaHapticEnv(gym.Env):
         observer_per_device: the virtual force sensor's Coulomb friction follows each device
             ``randomize`` draws (``identified_coulomb_scale``, times ``observer_friction_scale``), as if
             identified on it; on the nominal device it changes nothing. Needs ``observer=True``.
+        observe_friction: add that model's friction to the observation (``ServoState.friction_model``),
+            so that a policy can tell devices apart by their identified friction. Needs ``observer=True``.
         operator: False releases the handle (no hand force): for drift measurements. A task's episode
             may also let go mid-episode (``Episode.release_s``) and bring its own operator
             (``Episode.arm``); after a release the step's cost is the handle's speed instead of the
@@ -161,6 +163,7 @@ class DeltaHapticEnv(gym.Env):
         observer: bool = False,
         observer_friction_scale: float = 1.0,
         observer_per_device: bool = False,
+        observe_friction: bool = False,
         operator: bool = True,
         velocity_cutoff_hz: float = VELOCITY_CUTOFF_HZ,
         accel_cutoff_hz: float = ACCEL_CUTOFF_HZ,
@@ -201,6 +204,7 @@ class DeltaHapticEnv(gym.Env):
             ("operator", operator),
             ("observer", observer),
             ("observer_per_device", observer_per_device),
+            ("observe_friction", observe_friction),
         )
         for name, flag in flags:
             if not isinstance(flag, bool | np.bool_):
@@ -225,6 +229,8 @@ class DeltaHapticEnv(gym.Env):
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
         oscillation = as_oscillation_gate(oscillation_gate)
+        if observe_friction and not observer:
+            raise DeltaInputError("observe_friction needs observer=True (it reads the virtual force sensor's friction)")
         for name, value, why in (
             ("hand_gate", hand, "to tell a held handle"),
             ("oscillation_gate", oscillation, "to watch the hand's force"),
@@ -286,6 +292,7 @@ class DeltaHapticEnv(gym.Env):
             self.force_sensor,
             self.observer,
             gate is not None and gate.observe,
+            bool(observe_friction),
         )
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)

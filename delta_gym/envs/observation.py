@@ -33,8 +33,16 @@ class ObsField:
 CLEARANCE_OBS_M = 0.05
 
 
+#: Bound of the friction-model field (N m; the shipped identified Coulomb friction is 0.06 N m).
+FRICTION_OBS_NM = 1.0
+
+
 def _fields(
-    torque_bound_nm: float, force_sensor: bool, observer: bool = False, contact_gate: bool = False
+    torque_bound_nm: float,
+    force_sensor: bool,
+    observer: bool = False,
+    contact_gate: bool = False,
+    friction: bool = False,
 ) -> tuple[ObsField, ...]:
     fields = (
         ObsField("alpha_rad", np.pi, "rad", "encoder angles"),
@@ -61,12 +69,21 @@ def _fields(
                 "the contact gate's weight, the clearance to the nearest virtual surface over 5 cm (at most 1), 0",
             ),
         )
+    if friction:
+        fields += (
+            ObsField(
+                "friction_model",
+                FRICTION_OBS_NM,
+                "N m, N m s",
+                "the virtual force sensor's joint friction, as identified on the device: Coulomb, viscous, 0",
+            ),
+        )
     return fields
 
 
 class ObservationLayout:
     """The named layout of a ``DeltaHapticEnv`` observation (24 values; 3 more with a force sensor,
-    3 more with the virtual force sensor, 3 more with the contact gate).
+    3 more with the virtual force sensor, 3 more with the contact gate, 3 more with the friction model).
 
     Args:
         torque_limit_nm: the drive's torque limit at the disks; the compensator entry is bounded at
@@ -74,15 +91,28 @@ class ObservationLayout:
         force_sensor: add the measured hand force.
         observer: add the virtual force sensor's estimate (``firmware.observer``).
         contact_gate: add the contact gate's weight and the clearance (``firmware.gate``).
+        friction: add the friction model the virtual force sensor holds (``ServoState.friction_model``):
+            what identifying the device's friction gave it, so that one policy can serve devices whose
+            friction differs.
     """
 
     def __init__(
-        self, torque_limit_nm: float, force_sensor: bool = False, observer: bool = False, contact_gate: bool = False
+        self,
+        torque_limit_nm: float,
+        force_sensor: bool = False,
+        observer: bool = False,
+        contact_gate: bool = False,
+        friction: bool = False,
     ) -> None:
         self.force_sensor = bool(force_sensor)
         self.observer = bool(observer)
         self.contact_gate = bool(contact_gate)
-        self.fields = _fields(2.0 * float(torque_limit_nm), self.force_sensor, self.observer, self.contact_gate)
+        self.friction = bool(friction)
+        if self.friction and not self.observer:
+            raise DeltaInputError("the friction-model field needs the virtual force sensor (observer=True)")
+        self.fields = _fields(
+            2.0 * float(torque_limit_nm), self.force_sensor, self.observer, self.contact_gate, self.friction
+        )
         self.slices = {f.name: slice(3 * k, 3 * k + 3) for k, f in enumerate(self.fields)}
         self.size = 3 * len(self.fields)
         self.bound = np.asarray([f.bound for f in self.fields for _ in range(3)], dtype=np.float32)
@@ -102,6 +132,8 @@ class ObservationLayout:
         }
         if self.contact_gate:
             extra["contact_gate"] = [servo.contact_gate_weight, min(1.0, servo.clearance_m / CLEARANCE_OBS_M), 0.0]
+        if self.friction:
+            extra["friction_model"] = list(servo.friction_model)
         values: list[float] = []
         for name, scale in self._plan:
             value = extra[name] if name in extra else servo.floats(name)

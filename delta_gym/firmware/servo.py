@@ -71,7 +71,8 @@ class ServoState:
     ``clearance_m`` (to the nearest virtual surface, inf in free space), ``contact_gate_weight`` (the
     residual's share, 1 without a gate), ``hand_gate_weight`` (0 while the hand gate says the handle
     is released, else 1) and ``oscillation_gate_weight`` (the held residual's share the oscillation
-    gate leaves, 1 without one)."""
+    gate leaves, 1 without one); ``friction_model`` (the virtual force sensor's identified joint
+    friction: Coulomb, viscous, 0)."""
 
     __slots__ = ("_loop",)
 
@@ -118,6 +119,15 @@ class ServoState:
     contact_gate_weight = property(lambda self: self._loop._gate_w)
     hand_gate_weight = property(lambda self: self._loop._hand_w)
     oscillation_gate_weight = property(lambda self: self._loop._osc_w)
+
+    @property
+    def friction_model(self) -> tuple[float, float, float]:
+        """The virtual force sensor's joint friction model, as identified: (Coulomb N m, viscous N m s,
+        0); zeros without one."""
+        observer = self._loop.observer
+        if observer is None:
+            return (0.0, 0.0, 0.0)
+        return (observer.friction.coulomb_nm, observer.friction.viscous_nms, 0.0)
 
 
 class ResidualLaw(Protocol):

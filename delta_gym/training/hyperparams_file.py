@@ -35,6 +35,7 @@ RECIPES = {
     "sensorless-feedback-robust": ("sac", "sac_sensorless_feedback_robust"),
     "sensorless-feedback-friction": ("sac", "sac_sensorless_feedback_friction"),
     "sensorless-feedback-devices": ("sac", "sac_sensorless_feedback_devices"),
+    "sensorless-feedback-devices-aware": ("sac", "sac_sensorless_feedback_devices_aware"),
     "sensorless-gain": ("sac", "sac_sensorless_gain"),
 }
 #: Keys of an entry that are the zoo's, not the algorithm constructor's.
