@@ -94,6 +94,7 @@ class _TeacherView:
             True,
             bool(teacher_env_kwargs.get("observer", False)),
             gate is not None and gate.observe,
+            bool(teacher_env_kwargs.get("observe_friction", False)),
         )
 
     def act(self, hand_force_n: np.ndarray) -> np.ndarray:

@@ -23,11 +23,13 @@ from docutils import nodes
 from docutils.parsers.rst import directives
 from sphinx.util.docutils import SphinxDirective
 
-#: The switches that add observation fields, in the order the layout appends them.
+#: The switches that add observation fields, in the order the layout appends them: the layout's
+#: arguments that turn each on (the friction model needs the virtual force sensor), and the env's.
 OPTIONAL_FIELDS = (
-    ("force_sensor", "force_sensor=True"),
-    ("observer", "observer=True"),
-    ("contact_gate", "contact_gate=True"),
+    ({"force_sensor": True}, "force_sensor=True"),
+    ({"observer": True}, "observer=True"),
+    ({"contact_gate": True}, "contact_gate=True"),
+    ({"observer": True, "friction": True}, "observe_friction=True"),
 )
 
 
@@ -132,9 +134,11 @@ def env_facts(env_id: str) -> dict:
     # The optional fields as the switches append them, after the id's own fields.
     optional_rows = []
     n_default = facts["obs_shape"][0]
-    for flag, label in OPTIONAL_FIELDS:
-        layout = ObservationLayout(torque_limit, **{flag: True})
-        extra = [f for f in layout.fields if f.name not in {r[0].strip("`") for r in facts["obs_rows"]}]
+    listed = {r[0].strip("`") for r in facts["obs_rows"]}
+    for flags, label in OPTIONAL_FIELDS:
+        layout = ObservationLayout(torque_limit, **flags)
+        extra = [f for f in layout.fields if f.name not in listed]
+        listed |= {f.name for f in extra}
         for field in extra:
             k = layout.names.index(field.name)
             optional_rows.append([label] + _field_rows(_OneField(field, k))[0])
@@ -199,8 +203,9 @@ def render_part(env_id: str, part: str) -> list[nodes.Node]:
         return [
             _para(
                 f"Each switch appends 3 values after the {n} above (force sensor, then virtual force sensor,"
-                " then contact gate, when several are on); the index range given is the field's with its switch"
-                " alone on."
+                " then contact gate, then friction model, when several are on); the index range given is the"
+                " field's with its switch alone on (the friction model's with the virtual force sensor, which it"
+                " needs)."
             ),
             _table(["switch", *FIELD_HEADER], f["optional_rows"]),
         ]
