@@ -4,11 +4,12 @@
 # The `sensorless-feedback-devices` recipe (sac_sensorless_feedback_devices.yml) with the virtual force
 # sensor's friction model in the actor's observation (observe_friction): the deployed residual reads the
 # friction identified on its own device, as the virtual force sensor does.
-# That recipe is the `sensorless-feedback` one (sac_sensorless_feedback.yml) with every episode on another device: its
-# Coulomb friction, motor and bearing, drawn from x0.55 to x1.15 of the nominal one (the rest stays
-# nominal), and the virtual force sensor holding that device's friction, as identifying it on the device
-# (`delta-gym identify`) gives it (observer_per_device). The deployed controller is run with the
-# observer_friction_scale identified on its own device.
+# That recipe is the `sensorless-feedback` one (sac_sensorless_feedback.yml) with every episode on another
+# device: its Coulomb friction, motor and bearing, drawn from x0.55 to x1.15 of the nominal one (the rest
+# stays nominal), and the virtual force sensor holding that device's friction, as identifying it on the
+# device (`delta-gym identify`) gives it (observer_per_device). The deployed controller is run with the
+# observer_friction_scale identified on its own device. Tried and not shipped: it is no more transparent
+# than without the field, and lets released handles go on more devices.
 DeltaHapticMix-v0: &sensorless_feedback_devices_aware
   n_timesteps: 300000
   n_envs: 2
