@@ -229,8 +229,13 @@ class DeltaHapticEnv(gym.Env):
         gate = as_gate(contact_gate)
         hand = as_hand_gate(hand_gate)
         oscillation = as_oscillation_gate(oscillation_gate)
-        if observe_friction and not observer:
-            raise DeltaInputError("observe_friction needs observer=True (it reads the virtual force sensor's friction)")
+        self.layout = ObservationLayout(  # before any physics client: it checks the observation options
+            self.nominal_drive.joint_torque_limit_nm,
+            bool(force_sensor),
+            bool(observer),
+            gate is not None and gate.observe,
+            bool(observe_friction),
+        )
         for name, value, why in (
             ("hand_gate", hand, "to tell a held handle"),
             ("oscillation_gate", oscillation, "to watch the hand's force"),
@@ -287,13 +292,6 @@ class DeltaHapticEnv(gym.Env):
             raise
         self.arm = arm
         self.hand = OperatorHand(arm)
-        self.layout = ObservationLayout(
-            self.nominal_drive.joint_torque_limit_nm,
-            self.force_sensor,
-            self.observer,
-            gate is not None and gate.observe,
-            bool(observe_friction),
-        )
         self.observation_space = spaces.Box(-self.layout.bound, self.layout.bound, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.renderer = EpisodeRenderer(self.sim, render_size)

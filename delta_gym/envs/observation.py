@@ -109,7 +109,9 @@ class ObservationLayout:
         self.contact_gate = bool(contact_gate)
         self.friction = bool(friction)
         if self.friction and not self.observer:
-            raise DeltaInputError("the friction-model field needs the virtual force sensor (observer=True)")
+            raise DeltaInputError(
+                "observe_friction needs observer=True: the friction-model field is the virtual force sensor's"
+            )
         self.fields = _fields(
             2.0 * float(torque_limit_nm), self.force_sensor, self.observer, self.contact_gate, self.friction
         )
